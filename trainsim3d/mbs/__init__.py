@@ -1,1 +1,17 @@
-"""trainsim3d.mbs"""
+"""trainsim3d.mbs: the 3-D rigid multibody vehicles on Exudyn (the only package importing it).
+
+Modules: :mod:`~trainsim3d.mbs.system` (the model, solver settings, hooks, divergence checks),
+:mod:`~trainsim3d.mbs.placement` (bodies placed in the track frame),
+:mod:`~trainsim3d.mbs.wheelset` (the wheelset body). Builders return frozen handles; Exudyn
+object, node and marker indices never leave this package.
+
+Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's machines):
+
+- rotation-vector (Lie group) nodes with generalized-alpha: about 3.5x faster than Euler
+  parameters; Newton tolerances 1e-6 are needed with them (the defaults stalled near zero
+  residual), answers unchanged to 1e-5;
+- the sparse linear solver (EigenSparse): about 2x faster than the dense default;
+- one thread: two threads with Python user functions gave non-deterministic results;
+- fixed step 5e-4 s, spectral radius 0.8; explicit integrators beyond about 3e-4 s returned NaN
+  while reporting success, which is why every run checks its coordinates for finiteness.
+"""

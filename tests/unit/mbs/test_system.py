@@ -1,0 +1,88 @@
+"""MbsModel and the wheelset body against closed forms (free flight, rolling kinematics)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from trainsim3d.errors import InputError, SolverError
+from trainsim3d.mbs.system import MbsModel, SolverSettings
+from trainsim3d.mbs.wheelset import add_wheelset
+from trainsim3d.track import load_route
+
+
+def test_free_fall_and_spin_follow_closed_form():
+    """A body thrown with a velocity and spin: z(t) = z0 + vz t - g t^2/2, spin unchanged.
+
+    Generalized-alpha integrates constant acceleration exactly up to its O(h^2) start-up error
+    on accelerations, so 1e-6 m over 0.2 s (h = 5e-4 s) is a generous bound.
+    """
+    model = MbsModel(settings=SolverSettings(step_s=5e-4))
+    body = model.add_rigid_body("b", mass_kg=10.0, inertia_kgm2=(1.0, 2.0, 3.0),
+                                position_m=(0.0, 0.0, 1.0), velocity_mps=(1.0, 0.0, 2.0),
+                                angular_velocity_radps=(0.0, 3.0, 0.0))
+    samples = []
+    model.add_sampler(0.05, lambda t: samples.append((t, model.position(body)[2])))
+    model.solve(0.2)
+    t_end = 0.2
+    z = model.position(body)[2]
+    assert z == pytest.approx(1.0 + 2.0 * t_end - 0.5 * model.gravity_mps2 * t_end ** 2,
+                              abs=1e-6)
+    assert model.angular_velocity(body)[1] == pytest.approx(3.0, rel=1e-9)
+    times = [t for t, _ in samples]
+    assert times == pytest.approx([0.0, 0.05, 0.10, 0.15, 0.20], abs=1e-9)
+
+
+def test_hooks_run_once_per_step():
+    model = MbsModel(settings=SolverSettings(step_s=1e-3))
+    model.add_rigid_body("b", mass_kg=1.0, inertia_kgm2=(1.0, 1.0, 1.0),
+                         position_m=(0.0, 0.0, 0.0))
+    calls = []
+    model.add_pre_step(calls.append)
+    model.solve(0.05)
+    assert len(calls) == 50
+    assert np.allclose(np.diff(calls), 1e-3)
+
+
+def test_wheelset_rolls_without_slip_on_a_curve():
+    """Spin omega = V/r0 about the axle: the nominal contact point has zero velocity."""
+    route = load_route("curve_r300")
+    model = MbsModel()
+    ws = add_wheelset(model, route, vehicle=1, index=1, s_m=route.start_m + 50.0,
+                      mass_kg=1200.0, roll_yaw_inertia_kgm2=700.0, spin_inertia_kgm2=110.0,
+                      radius_m=0.42, contact_half_spacing_m=0.7465, speed_mps=20.0)
+    tangent, lateral, up = (np.asarray(v) for v in route.frame(ws.start_s_m))
+    v = model.velocity(ws.body)
+    w = model.angular_velocity(ws.body)
+    contact_velocity = v + np.cross(w, -ws.radius_m * up)
+    assert np.linalg.norm(v) == pytest.approx(20.0)
+    assert np.linalg.norm(contact_velocity) < 1e-9
+    assert ws.tread_point_m("right")[1] == pytest.approx(-0.7465)
+
+
+def test_bad_body_and_settings_are_refused():
+    model = MbsModel()
+    with pytest.raises(InputError, match="mass"):
+        model.add_rigid_body("x", mass_kg=-1.0, inertia_kgm2=(1, 1, 1), position_m=(0, 0, 0))
+    with pytest.raises(InputError, match="inertia"):
+        model.add_rigid_body("x", mass_kg=1.0, inertia_kgm2=(1, -1, 1), position_m=(0, 0, 0))
+    with pytest.raises(InputError, match="step_s"):
+        SolverSettings(step_s=float("nan"))
+
+
+def test_non_finite_state_is_a_named_divergence():
+    """A hook that reports NaN stops the run with the time and the body, not silent success."""
+    model = MbsModel(settings=SolverSettings(step_s=1e-3, check_finite_every=1))
+    model.add_rigid_body("runaway", mass_kg=1.0, inertia_kgm2=(1.0, 1.0, 1.0),
+                         position_m=(0.0, 0.0, 0.0))
+
+    def hook(t):
+        if t > 0.01:
+            raise SolverError("body 'runaway': contact force is NaN")
+
+    model.add_pre_step(hook)
+    with pytest.raises(SolverError, match=r"t = 0\.01.*runaway"):
+        model.solve(0.1)
+    assert math.isfinite(model.settings.step_s)

@@ -1,0 +1,311 @@
+"""One Exudyn multibody system being built and solved: solver settings, bodies, hooks, checks.
+
+Every 3-D model of trainsim3d is an :class:`MbsModel`. Builders (wheelsets, bogies, wagons,
+contact elements, couplers) add bodies and connectors to it and register *pre-step hooks*
+(called once per accepted time step with the time at the start of the step) and *samplers*
+(called at output times). Exudyn object, node and marker indices stay inside this package:
+builders return frozen handles whose index fields are private.
+
+Solver settings are the ones measured for this kind of model (rotation-vector nodes,
+generalized-alpha with spectral radius 0.8, Newton tolerances 1e-6, sparse linear solver, one
+thread, fixed step 5e-4 s; see the package's measured notes in :mod:`trainsim3d.mbs`).
+
+Divergence: an implicit solve that fails, and any non-finite coordinate (explicit integrators
+return NaN and still report success), stops the run with a :class:`~trainsim3d.errors.
+SolverError` that names the time, the body and what went wrong; NaN never passes silently.
+
+Time in the hooks: Exudyn calls its pre-step function with the *end* time of the coming step and
+calls it again when a step is repeated. :class:`MbsModel` hides both: hooks receive the start
+time of each step and run exactly once per accepted step (the model uses fixed steps, no
+adaptive step control).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from trainsim3d.errors import InputError, SolverError
+from trainsim3d.units import G_MPS2
+
+os.environ.setdefault("EXUDYN_SUPPRESS_UI_WINDOW_OPEN", "1")
+
+import exudyn as exu  # noqa: E402  (after the headless switch)
+import exudyn.itemInterface as eii  # noqa: E402
+import exudyn.utilities as eu  # noqa: E402
+
+PreStepHook = Callable[[float], None]
+"""``hook(t_s)``: called once per accepted step with the time at the start of that step."""
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Time-integration settings of a 3-D run.
+
+    ``step_s`` is fixed (no adaptive step): the 1-D coupling and the hooks rely on one call per
+    step. ``spectral_radius`` is generalized-alpha's numerical damping at infinite frequency.
+    """
+
+    step_s: float = 5e-4
+    spectral_radius: float = 0.8
+    newton_relative_tolerance: float = 1e-6
+    newton_absolute_tolerance: float = 1e-6
+    newton_max_iterations: int = 25
+    check_finite_every: int = 20
+
+    def __post_init__(self) -> None:
+        if not (1e-6 <= self.step_s <= 0.01) or not math.isfinite(self.step_s):
+            raise InputError(f"3-D solver step_s = {self.step_s!r} s is not valid; expected a "
+                             "number between 1e-6 and 0.01 s (5e-4 s is the measured default)")
+        if not (0.0 <= self.spectral_radius <= 1.0):
+            raise InputError(f"3-D solver spectral_radius = {self.spectral_radius!r} is not "
+                             "valid; expected 0..1")
+        if self.check_finite_every < 1:
+            raise InputError("3-D solver check_finite_every must be at least 1 step")
+
+
+@dataclass(frozen=True)
+class BodyHandle:
+    """A rigid body of the model. ``name`` is unique in the model (``"v1_ws2"``)."""
+
+    name: str
+    mass_kg: float
+    _object: int = field(repr=False)
+    _node: int = field(repr=False)
+    _marker_centre: int = field(repr=False)
+
+
+class MbsModel:
+    """An Exudyn system under construction, then solved once.
+
+    Parameters
+    ----------
+    settings
+        Solver settings.
+    gravity_mps2
+        Magnitude of gravity, acting along global ``-z``.
+    """
+
+    def __init__(self, *, settings: SolverSettings | None = None,
+                 gravity_mps2: float = G_MPS2) -> None:
+        self.settings = settings or SolverSettings()
+        self.gravity_mps2 = float(gravity_mps2)
+        self._sc = exu.SystemContainer()
+        self._mbs = self._sc.AddSystem()
+        self._ground = self._mbs.CreateGround(referencePosition=[0.0, 0.0, 0.0])
+        self.bodies: dict[str, BodyHandle] = {}
+        self._node_to_body: dict[int, str] = {}
+        self._hooks: list[PreStepHook] = []
+        self._samplers: list[tuple[float, PreStepHook]] = []
+        self._last_step_start = -math.inf
+        self._steps_done = 0
+        self._failure: str | None = None
+        self._assembled = False
+
+    # --- building -------------------------------------------------------------------------
+    def add_rigid_body(self, name: str, *, mass_kg: float, inertia_kgm2: Sequence[float],
+                       position_m: Sequence[float], rotation: np.ndarray | None = None,
+                       velocity_mps: Sequence[float] = (0.0, 0.0, 0.0),
+                       angular_velocity_radps: Sequence[float] = (0.0, 0.0, 0.0),
+                       graphics: list | None = None) -> BodyHandle:
+        """Add a rigid body with a rotation-vector (Lie group) node; return its handle.
+
+        ``inertia_kgm2`` is ``(Ixx, Iyy, Izz)`` about the centre of mass in body axes, or a
+        full 3x3 tensor. ``rotation`` is the body-to-global rotation matrix (identity if None);
+        ``velocity_mps`` and ``angular_velocity_radps`` are global.
+        """
+        if name in self.bodies:
+            raise InputError(f"3-D model: body name '{name}' is used twice")
+        if not (mass_kg > 0.0 and math.isfinite(mass_kg)):
+            raise InputError(f"3-D model: body '{name}' mass {mass_kg!r} kg; expected > 0")
+        inertia = np.asarray(inertia_kgm2, dtype=float)
+        if inertia.shape == (3,):
+            inertia = np.diag(inertia)
+        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)) or \
+                np.any(np.linalg.eigvalsh(0.5 * (inertia + inertia.T)) <= 0.0):
+            raise InputError(f"3-D model: body '{name}' inertia {inertia_kgm2!r}; expected "
+                             "three positive moments (kg m^2) or a positive-definite 3x3 tensor")
+        rot = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+        self._assembled = False
+        obj = self._mbs.CreateRigidBody(
+            inertia=eu.RigidBodyInertia(mass=float(mass_kg), inertiaTensor=inertia),
+            referencePosition=[float(v) for v in position_m],
+            referenceRotationMatrix=rot,
+            initialVelocity=[float(v) for v in velocity_mps],
+            initialAngularVelocity=[float(v) for v in angular_velocity_radps],
+            gravity=[0.0, 0.0, -self.gravity_mps2],
+            nodeType=exu.NodeType.RotationRotationVector,
+            graphicsDataList=graphics or [])
+        node = int(self._mbs.GetObject(obj)["nodeNumber"])
+        marker = self._rigid_marker(int(obj), (0.0, 0.0, 0.0), None)
+        handle = BodyHandle(name=name, mass_kg=float(mass_kg), _object=int(obj), _node=node,
+                            _marker_centre=int(marker))
+        self.bodies[name] = handle
+        self._node_to_body[node] = name
+        return handle
+
+    def body_marker(self, body: BodyHandle, local_position_m: Sequence[float] = (0.0, 0.0, 0.0),
+                    local_rotation: np.ndarray | None = None) -> int:
+        """A rigid marker on *body* at a local point with a local frame (index, mbs/ only).
+
+        ``local_rotation`` maps marker axes to body axes (identity if None). Connectors between
+        two such markers act in the marker frames: put a free axis (wheel spin) on marker z.
+        """
+        return self._rigid_marker(body._object, local_position_m, local_rotation)
+
+    def _rigid_marker(self, obj: int, position_m, rotation) -> int:
+        self._assembled = False
+        rot = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+        ht = exu.HT(rotation=rot.tolist(), translation=[float(v) for v in position_m])
+        return int(self._mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=obj, localHT=ht)))
+
+    def ground_marker(self, position_m: Sequence[float] = (0.0, 0.0, 0.0),
+                      rotation: np.ndarray | None = None) -> int:
+        """A rigid marker fixed to ground at a global point and frame (index, mbs/ only)."""
+        return self._rigid_marker(self._ground, position_m, rotation)
+
+    @property
+    def mbs(self):
+        """The Exudyn ``MainSystem`` (for builders inside :mod:`trainsim3d.mbs` only)."""
+        return self._mbs
+
+    def add_pre_step(self, hook: PreStepHook) -> None:
+        """Register ``hook(t_s)``, called once per accepted step, in registration order."""
+        self._hooks.append(hook)
+
+    def add_sampler(self, interval_s: float, sampler: PreStepHook) -> None:
+        """Register ``sampler(t_s)``, called at t = 0, interval, 2 interval, ... and at the end."""
+        if not (interval_s > 0.0 and math.isfinite(interval_s)):
+            raise InputError(f"3-D output interval {interval_s!r} s; expected > 0")
+        self._samplers.append((float(interval_s), sampler))
+
+    def assemble(self) -> None:
+        """Make the system consistent (done by :meth:`solve` and the state accessors)."""
+        if not self._assembled:
+            self._mbs.SetPreStepUserFunction(self._pre_step)
+            self._mbs.Assemble()
+            self._assembled = True
+
+    # --- state access (for hooks and outputs) --------------------------------------------
+    def position(self, body: BodyHandle, local_m: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """Global position of a body point (current configuration)."""
+        self.assemble()
+        return np.asarray(self._mbs.GetObjectOutputBody(
+            body._object, exu.OutputVariableType.Position, localPosition=list(local_m),
+            configuration=exu.ConfigurationType.Current))
+
+    def velocity(self, body: BodyHandle, local_m: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """Global velocity of a body point (current configuration)."""
+        self.assemble()
+        return np.asarray(self._mbs.GetObjectOutputBody(
+            body._object, exu.OutputVariableType.Velocity, localPosition=list(local_m),
+            configuration=exu.ConfigurationType.Current))
+
+    def rotation(self, body: BodyHandle) -> np.ndarray:
+        """Body-to-global rotation matrix (current configuration)."""
+        self.assemble()
+        return np.asarray(self._mbs.GetObjectOutputBody(
+            body._object, exu.OutputVariableType.RotationMatrix,
+            localPosition=[0.0, 0.0, 0.0],
+            configuration=exu.ConfigurationType.Current)).reshape(3, 3)
+
+    def angular_velocity(self, body: BodyHandle) -> np.ndarray:
+        """Global angular velocity (current configuration)."""
+        self.assemble()
+        return np.asarray(self._mbs.GetObjectOutputBody(
+            body._object, exu.OutputVariableType.AngularVelocity,
+            localPosition=[0.0, 0.0, 0.0], configuration=exu.ConfigurationType.Current))
+
+    # --- solving --------------------------------------------------------------------------
+    def _simulation_settings(self, end_time_s: float):
+        s = self.settings
+        ss = exu.SimulationSettings()
+        ti = ss.timeIntegration
+        ti.endTime = float(end_time_s)
+        ti.numberOfSteps = max(1, int(round(end_time_s / s.step_s)))
+        ti.adaptiveStep = False
+        ti.verboseMode = 0
+        ti.generalizedAlpha.spectralRadius = s.spectral_radius
+        ti.newton.relativeTolerance = s.newton_relative_tolerance
+        ti.newton.absoluteTolerance = s.newton_absolute_tolerance
+        ti.newton.maxIterations = s.newton_max_iterations
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+        ss.parallel.numberOfThreads = 1
+        ss.solution.file.write = False
+        ss.solution.sensors.writePeriod = 1e9
+        ss.show.computationTime = False
+        ss.show.statistics = False
+        return ss
+
+    def _first_non_finite_body(self) -> str | None:
+        q = np.asarray(self._mbs.systemData.GetODE2Coordinates())
+        v = np.asarray(self._mbs.systemData.GetODE2Coordinates_t())
+        if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):
+            return None
+        for node, name in self._node_to_body.items():
+            idx = self._mbs.GetNodeODE2Index(node)
+            n = len(self._mbs.GetNodeOutput(node, exu.OutputVariableType.Coordinates))
+            if not (np.all(np.isfinite(q[idx:idx + n])) and np.all(np.isfinite(v[idx:idx + n]))):
+                return name
+        return "(a node that is not a named body)"
+
+    def _pre_step(self, mbs, t_end: float) -> bool:
+        t0 = t_end - self.settings.step_s
+        if t0 <= self._last_step_start + 0.25 * self.settings.step_s:
+            return True  # the same step repeated: hooks ran for it already
+        self._last_step_start = t0
+        self._steps_done += 1
+        if self._steps_done % self.settings.check_finite_every == 0:
+            bad = self._first_non_finite_body()
+            if bad is not None:
+                self._failure = f"non-finite coordinates of body '{bad}'"
+                return False
+        try:
+            for interval, sampler in self._samplers:
+                k = round(t0 / interval)
+                if abs(t0 - k * interval) < 0.5 * self.settings.step_s:
+                    sampler(t0)
+            for hook in self._hooks:
+                hook(t0)
+        except SolverError as exc:
+            self._failure = str(exc)
+            return False
+        return True
+
+    def solve(self, end_time_s: float) -> None:
+        """Integrate from t = 0 to *end_time_s* with the fixed-step generalized-alpha solver.
+
+        Raises
+        ------
+        SolverError
+            When Newton does not converge, a hook reports a failure, or a coordinate becomes
+            non-finite; the message names the time and the body.
+        """
+        if not (end_time_s > 0.0 and math.isfinite(end_time_s)):
+            raise InputError(f"3-D run duration {end_time_s!r} s; expected > 0")
+        self.assemble()
+        settings = self._simulation_settings(end_time_s)
+        try:
+            ok = self._mbs.SolveDynamic(settings,
+                                        solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        except (RuntimeError, ValueError) as exc:
+            ok = False
+            self._failure = self._failure or f"the solver stopped: {str(exc).splitlines()[0]}"
+        t_now = float(self._mbs.systemData.GetTime())
+        if self._failure is None and not ok:
+            self._failure = "Newton iterations did not converge"
+        if self._failure is None:
+            bad = self._first_non_finite_body()
+            if bad is not None:
+                self._failure = f"non-finite coordinates of body '{bad}'"
+        if self._failure is not None:
+            raise SolverError(f"3-D solve diverged at t = {t_now:.4f} s: {self._failure} "
+                              f"(step {self.settings.step_s:g} s)")
+        for interval, sampler in self._samplers:
+            k = round(t_now / interval)
+            if abs(t_now - k * interval) < 0.5 * self.settings.step_s:
+                sampler(t_now)
