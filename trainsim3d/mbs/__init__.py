@@ -2,7 +2,8 @@
 
 Modules: :mod:`~trainsim3d.mbs.system` (the model, solver settings, hooks, divergence checks),
 :mod:`~trainsim3d.mbs.placement` (bodies placed in the track frame),
-:mod:`~trainsim3d.mbs.wheelset` (the wheelset body). Builders return frozen handles; Exudyn
+:mod:`~trainsim3d.mbs.wheelset` (the wheelset body), :mod:`~trainsim3d.mbs.scene`
+(body shapes for the GLB and PNG pictures). Builders return frozen handles; Exudyn
 object, node and marker indices never leave this package.
 
 Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's machines):
