@@ -15,8 +15,8 @@ matériel roulant.* Revue Générale des Chemins de Fer (track-shift limit).
 EN 14363:2016, *Railway applications - Testing and simulation for the acceptance of running
 characteristics of railway vehicles* (2 m sliding means of Y/Q and sum Y).
 AAR Manual of Standards and Recommended Practices, Section C, M-1001, Chapter XI (50 ms windows).
-Zhang, L. et al. (2018). Assessment of the curving performance of heavy haul trains under
-braking conditions (traction ratio, their eq. 5).
+Assessment of the curving performance of heavy haul trains under braking conditions (the
+traction ratio, its eq. 5).
 """
 
 from __future__ import annotations
@@ -168,7 +168,7 @@ def wear_power_w(wear_number, speed_mps) -> np.ndarray:
 
 def traction_ratio(creep_force_x_n, creep_force_y_n, normal_force_n, *,
                    min_load_n: float = 1000.0) -> np.ndarray:
-    """Traction ratio ``T/N = sqrt(Tx^2 + Ty^2) / N`` (Zhang et al. 2018, eq. 5)."""
+    """Traction ratio ``T/N = sqrt(Tx^2 + Ty^2) / N`` (curving under braking study, eq. 5)."""
     tx = _as_array("Tx", creep_force_x_n)
     ty = _as_array("Ty", creep_force_y_n)
     n = _as_array("N", normal_force_n)
