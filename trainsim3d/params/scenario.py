@@ -16,6 +16,10 @@ Layout::
     [[faults]]   vehicle (1-based), from_s/to_s and/or from_km/to_km: a locomotive that gives
                  no traction or dynamic brake in that interval
     [window]     kept for the 3-D stages (read there)
+    [track3d]    settings of 3-D runs (trainsim3d.params.track3d); read when fidelity = "3d"
+
+``[scenario] fidelity`` is ``"1d"`` (default: the longitudinal pass) or ``"3d"`` (every vehicle
+of the consist as a 3-D multibody model, for one to a few vehicles).
 
 Paths are relative to the scenario file, then to the repository root.
 """
@@ -31,11 +35,15 @@ from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.model import BrakeSystem, TrainModel, Zone, build_connections
 from trainsim3d.longitudinal.profile import profile_from_alignment, profile_from_gis
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.track3d import Track3dSettings, track3d_from_table
 from trainsim3d.params.vehicles import load_vehicle
 
-SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output")
+SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output",
+            "track3d")
 META = (Field("name", "str"), Field("source", "str", required=False, default=""),
         Field("description", "str", required=False, default=""))
+FIDELITIES = ("1d", "3d")
+"""Built fidelities; \"mixed\" (1-D train with a 3-D window) is not built yet."""
 SCENARIO = (
     Field("route", "str"),
     Field("start_km", required=False, default=None, dimension="length", unit="km"),
@@ -47,6 +55,7 @@ SCENARIO = (
     Field("grade_sampling", "str", required=False, default="length_average",
           choices=("length_average", "centre")),
     Field("dt_s", required=False, default=None, min=1e-5, max=0.05, dimension="time", unit="s"),
+    Field("fidelity", "str", required=False, default="1d", choices=FIDELITIES),
 )
 BRAKES = (
     Field("system", "str", choices=("ecp", "pneumatic")),
@@ -97,6 +106,8 @@ class Scenario:
     route: object
     window: dict
     raw: dict
+    fidelity: str = "1d"
+    track3d: Track3dSettings | None = None
 
 
 def resolve_path(value: str, base: Path) -> Path:
@@ -160,7 +171,16 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         if key not in raw:
             raise InputError(f"{where}: missing section [{key}]")
     meta = check_table(raw["meta"], META, where=f"{where} [meta]")
+    if isinstance(raw["scenario"], dict) and raw["scenario"].get("fidelity") == "mixed":
+        raise InputError(f"{where} [scenario] fidelity: 'mixed' (a 1-D train with a 3-D window) "
+                         "is not built yet; valid: " + ", ".join(FIDELITIES))
     sc = check_table(raw["scenario"], SCENARIO, where=f"{where} [scenario]")
+    track3d = None
+    if sc["fidelity"] == "3d":
+        track3d = track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]")
+    elif "track3d" in raw:
+        raise InputError(f"{where}: [track3d] is read only by 3-D runs; set [scenario] "
+                         "fidelity = '3d' or remove the section")
     if (sc["start_km"] is None) == (sc["start_m"] is None):
         raise InputError(f"{where} [scenario]: give exactly one of start_km or start_m")
     start_m = sc["start_m"] if sc["start_m"] is not None else sc["start_km"]
@@ -247,4 +267,5 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                     start_position_m=start_m, start_speed_mps=sc["start_speed_kmh"],
                     duration_s=sc["duration_s"], output_interval_s=sc["output_interval_s"],
                     dt_s=sc["dt_s"], route_path=route_path, route=route,
-                    window=dict(raw.get("window", {})), raw=raw)
+                    window=dict(raw.get("window", {})), raw=raw, fidelity=sc["fidelity"],
+                    track3d=track3d)
