@@ -35,6 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from trainsim3d.params.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if scenario.fidelity == "3d":
+        return _run_3d(scenario, args)
     out = Path(args.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
@@ -88,6 +90,24 @@ def run(args: argparse.Namespace) -> int:
               f"({c.front_vehicle} | {c.rear_vehicle}), t = {c.time_s:.1f} s, "
               f"km {c.position_m / 1e3:.3f}")
     print(f"  results in {out} (report: {report.name})")
+    return 0
+
+
+def _run_3d(scenario, args: argparse.Namespace) -> int:
+    from trainsim3d.run3d import run_3d
+
+    result = run_3d(scenario, output_dir=args.output_dir, progress=not args.no_progress,
+                    plots=not args.no_plots)
+    m = result.metrics
+    print(f"{scenario.name}: {m['vehicles']} vehicle(s) in 3-D ({m['bodies']} bodies, "
+          f"{m['contacts']} contacts), {m['duration_s']:g} s simulated after a "
+          f"{m['settle_s']:g} s settle in {m['wall_s']:.1f} s")
+    outer = [w for w in m["wheels"] if w["outer"]] or m["wheels"]
+    worst = max(outer, key=lambda w: w["max_derailment_coefficient"])
+    print(f"  largest Y/Q {worst['max_derailment_coefficient']:.3f} at v{worst['vehicle']} "
+          f"ws{worst['wheelset']} {worst['side']} (max Y {worst['max_Y_kN']:.1f} kN, "
+          f"max Q {worst['max_Q_kN']:.1f} kN)")
+    print(f"  results in {result.output_dir}")
     return 0
 
 

@@ -3,8 +3,11 @@
 Modules: :mod:`~trainsim3d.mbs.system` (the model, solver settings, hooks, divergence checks),
 :mod:`~trainsim3d.mbs.placement` (bodies placed in the track frame),
 :mod:`~trainsim3d.mbs.wheelset` (the wheelset body), :mod:`~trainsim3d.mbs.scene`
-(body shapes for the GLB and PNG pictures). Builders return frozen handles; Exudyn
-object, node and marker indices never leave this package.
+(body shapes for the GLB and PNG pictures), :mod:`~trainsim3d.mbs.consist` (a consist of 3-D
+wagons built, settled and run from vehicle data: :func:`build_consist`),
+:mod:`~trainsim3d.mbs.joins` (plain longitudinal joins between neighbours),
+:mod:`~trainsim3d.mbs.speed_control` (PI speed holding at the end draft keys). Builders
+return frozen handles; Exudyn object, node and marker indices never leave this package.
 
 Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's machines):
 
@@ -16,3 +19,16 @@ Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's m
 - fixed step 5e-4 s, spectral radius 0.8; explicit integrators beyond about 3e-4 s returned NaN
   while reporting success, which is why every run checks its coordinates for finiteness.
 """
+
+__all__ = ["Consist3d", "ConsistVehicle", "build_consist"]
+
+
+def __getattr__(name: str):
+    """``trainsim3d.mbs.build_consist`` etc., imported on first use (the consist builder pulls
+    in the wagon, contact and rail builders; ``import trainsim3d.mbs.system`` alone stays
+    light)."""
+    if name in __all__:
+        from trainsim3d.mbs import consist
+
+        return getattr(consist, name)
+    raise AttributeError(f"module 'trainsim3d.mbs' has no attribute '{name}'")

@@ -128,18 +128,24 @@ def set_point_force(model: MbsModel, force: PointForce, force_n: np.ndarray) -> 
 
 def attach_speed_controller(model: MbsModel, controller: SpeedController, *,
                             lead_body: BodyHandle, tangent: Callable[[], np.ndarray],
-                            front: PointForce, rear: PointForce) -> None:
+                            front: PointForce, rear: PointForce,
+                            front_tangent: Callable[[], np.ndarray] | None = None,
+                            rear_tangent: Callable[[], np.ndarray] | None = None) -> None:
     """Register the controller as a pre-step hook of *model*.
 
     Each step: ``v = v_lead . t`` (``tangent()`` gives the current unit track tangent at the
-    lead body), ``F = controller.update(v)``, and ``F t / 2`` at each of *front* and *rear*.
+    lead body), ``F = controller.update(v)``, and ``F t_k / 2`` at each of *front* and *rear*,
+    ``t_k`` the track tangent at that key (``front_tangent()`` / ``rear_tangent()``; the lead
+    body's tangent if not given).
     """
 
     def hook(t_s: float) -> None:
         t = np.asarray(tangent(), dtype=float)
         speed = float(np.dot(model.velocity(lead_body), t))
-        half = 0.5 * controller.update(speed) * t
-        set_point_force(model, front, half)
-        set_point_force(model, rear, half)
+        half = 0.5 * controller.update(speed)
+        t_front = t if front_tangent is None else np.asarray(front_tangent(), dtype=float)
+        t_rear = t if rear_tangent is None else np.asarray(rear_tangent(), dtype=float)
+        set_point_force(model, front, half * t_front)
+        set_point_force(model, rear, half * t_rear)
 
     model.add_pre_step(hook)

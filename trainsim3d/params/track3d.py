@@ -14,12 +14,16 @@ Layout (every key optional; defaults in brackets)::
     rail_profile = "CHN60"           # registered name or path, both rails
     rail_profile_left / rail_profile_right     # instead of rail_profile, per side
     creep_law = "fastsim"            # a name of trainsim3d.contact's compiled laws
+    rail_inclination_rad = 0.025     # rail cant (1:40 on Chinese and UIC lines)
+    back_to_back_m = 1.353           # wheelset back-to-back (Chinese freight wheelsets)
     friction_top = 0.3               # wheel-rail friction on the rail head, both rails
     friction_flange = friction_top   # on the gauge face (flange contact), both rails
     friction_top_left / friction_top_right / friction_flange_left / friction_flange_right
     step_s = 5e-4                    # fixed solver step (s)
     output_interval_s = 0.01         # history sample interval (s)
     settle_s = 1.0                   # dynamic settle before t = 0 with the start speed held
+    equilibrium = "settle"           # "settle" (dynamic, from the unloaded build pose) or
+                                     # "static" (static solve at rest, then the settle)
     join_stiffness_n_per_m = 2e7     # plain longitudinal spring-damper between neighbours'
     join_damping_ns_per_m = 2e5      #   draft keys (until the 3-D couplers exist)
     speed_control = true             # PI on the lead body's speed at the end draft keys
@@ -53,6 +57,9 @@ TRACK3D = (
     Field("rail_profile_left", "str", required=False, default=None),
     Field("rail_profile_right", "str", required=False, default=None),
     Field("creep_law", "str", required=False, default="fastsim"),
+    Field("rail_inclination_rad", required=False, default=0.025, min=0.0, max=0.1),
+    Field("back_to_back_m", required=False, default=1.353, min=1.3, max=1.4, dimension="length",
+          unit="m"),
     Field("friction_top", required=False, default=None, min=0.0, max=1.0),
     Field("friction_flange", required=False, default=None, min=0.0, max=1.0),
     Field("friction_top_left", required=False, default=None, min=0.0, max=1.0),
@@ -65,6 +72,7 @@ TRACK3D = (
           dimension="time", unit="s"),
     Field("settle_s", required=False, default=1.0, min=0.0, max=30.0, dimension="time",
           unit="s"),
+    Field("equilibrium", "str", required=False, default="settle", choices=("settle", "static")),
     Field("join_stiffness_n_per_m", required=False, default=2e7, min=1e4, max=1e10),
     Field("join_damping_ns_per_m", required=False, default=2e5, min=0.0, max=1e8),
     Field("speed_control", "bool", required=False, default=True),
@@ -90,11 +98,14 @@ class Track3dSettings:
     wheel_profiles: tuple[str, str] = (DEFAULT_WHEEL_PROFILE, DEFAULT_WHEEL_PROFILE)
     rail_profiles: tuple[str, str] = (DEFAULT_RAIL_PROFILE, DEFAULT_RAIL_PROFILE)
     creep_law: str = "fastsim"
+    rail_inclination_rad: float = 0.025
+    back_to_back_m: float = 1.353
     friction_top: tuple[float, float] = (DEFAULT_FRICTION, DEFAULT_FRICTION)
     friction_flange: tuple[float, float] = (DEFAULT_FRICTION, DEFAULT_FRICTION)
     step_s: float = 5e-4
     output_interval_s: float = 0.01
     settle_s: float = 1.0
+    equilibrium: str = "settle"
     join_stiffness_n_per_m: float = 2e7
     join_damping_ns_per_m: float = 2e5
     speed_control: bool = True
@@ -141,8 +152,10 @@ def track3d_from_table(table: dict | None, *, where: str) -> Track3dSettings:
         irregularity_seed=v["irregularity_seed"],
         wheel_profiles=_per_side(v, "wheel_profile", DEFAULT_WHEEL_PROFILE, where),
         rail_profiles=_per_side(v, "rail_profile", DEFAULT_RAIL_PROFILE, where),
-        creep_law=v["creep_law"], friction_top=top, friction_flange=flange,
+        creep_law=v["creep_law"], rail_inclination_rad=v["rail_inclination_rad"],
+        back_to_back_m=v["back_to_back_m"], friction_top=top, friction_flange=flange,
         step_s=v["step_s"], output_interval_s=v["output_interval_s"], settle_s=v["settle_s"],
+        equilibrium=v["equilibrium"],
         join_stiffness_n_per_m=v["join_stiffness_n_per_m"],
         join_damping_ns_per_m=v["join_damping_ns_per_m"], speed_control=v["speed_control"],
         speed_control_frequency_radps=v["speed_control_frequency_radps"],

@@ -1,0 +1,417 @@
+"""A consist of 3-D wagons on the track: build from vehicle data, settle, run, record histories.
+
+:func:`build_consist` places the wagons of a consist (front to rear, each facing +s) on the
+route so that the lead car body's centre reaches ``start_s_m`` at ``t = 0`` after a settle of
+``settle_s`` run at the start speed; it adds, per wheelset, the wheel-rail contact element
+(:mod:`trainsim3d.mbs.wheel_rail`, one contact table per profile pair and wheel radius) on the
+rails and track masses of :mod:`trainsim3d.mbs.rails`; joins neighbours with the plain
+longitudinal spring-dampers of :mod:`trainsim3d.mbs.joins` (until the 3-D couplers exist); and
+holds the start speed with the PI controller of :mod:`trainsim3d.mbs.speed_control` acting at
+the end draft keys.
+
+Equilibrium before the run (``equilibrium``):
+
+``"settle"``
+    a dynamic settle: the model starts from the build pose (every spring unstrained, wheels on
+    the rails without load) at the start speed and runs ``settle_s`` with the speed held. The
+    drop onto the springs (about 70 mm of load-spring travel for a loaded C80) is barely damped
+    by the wedges alone (measured: +-30 mm bounce left after 1 s), so during the settle every
+    vehicle body (not the wheelsets and track masses) gets a temporary vertical damper to
+    ground, ``c = 2 omega_s m`` with ``omega_s = 2 pi 2 Hz`` (critical for a 2 Hz bounce),
+    acting on the global vertical velocity only (the forward motion is not braked); it is held
+    for the first half of the settle, ramped to zero by 80 % of it and then switched off, so
+    the last fifth of the settle and the whole run see the undisturbed model.
+``"static"``
+    Exudyn's static solver with its stabiliser (:func:`trainsim3d.mbs.equilibrium.
+    solve_static`) at rest, the build velocities (rolling at the start speed) restored after it,
+    then the settle (the curving state at speed differs from the one at rest). Measured on a
+    loaded C80 with the wheel-rail contact: Newton diverges from the unloaded build pose in the
+    first load step (10, 20 or 50 load steps, stabiliser 1-100: the Hertz contact has no
+    stiffness at zero penetration and the first step overshoots), so ``"settle"`` is the
+    default and ``"static"`` is kept for models that converge.
+
+Histories (:meth:`Consist3d.run`) start at the end of the settle (``time_s = 0``): ``time_s``,
+``distance_m`` (route position of the lead car body's centre), per wheel and wheelset the
+contact element's outputs (``v{V}_ws{W}_{left|right}_{Q|Y}_kN``, creepages, creep forces,
+contact positions, ``v{V}_ws{W}_y_mm``, ``v{V}_ws{W}_yaw_mrad``), per wagon its suspension
+deflections and body accelerations, ``v{V}_speed_kmh``, ``join{J}_force_kN`` and
+``speed_control_force_kN``.
+
+Exudyn indices stay in the handles' private fields; :meth:`Consist3d.meshes` gives the body
+shapes at the current pose for the 3-D pictures.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from trainsim3d.contact import ContactGeometry, WheelsetTrack
+from trainsim3d.errors import InputError
+from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
+from trainsim3d.mbs.equilibrium import solve_static
+from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
+from trainsim3d.mbs.rails import Rails
+from trainsim3d.mbs.scene import Scene
+from trainsim3d.mbs.speed_control import (SpeedController, add_point_force,
+                                          attach_speed_controller, pi_gains)
+from trainsim3d.mbs.system import MbsModel, SolverSettings
+from trainsim3d.mbs.wagon import WagonHandle, add_wagon
+from trainsim3d.mbs.wheel_rail import (RailFriction, WheelRailHandle, WheelRailSettings,
+                                       add_wheel_rail)
+from trainsim3d.params.mbs import MbsWagon
+from trainsim3d.params.track3d import Track3dSettings
+from trainsim3d.track import Alignment, TrackIrregularity, fra_irregularity
+from trainsim3d.track import read_measured_irregularity
+
+EQUILIBRIA = ("settle", "static")
+SETTLE_DAMPING_OMEGA_RADPS = 2.0 * math.pi * 2.0
+"""Settle dampers: c = 2 omega m, critical for a 2 Hz bounce of each body on its springs."""
+SETTLE_DAMPING_HOLD = 0.5
+SETTLE_DAMPING_OFF = 0.8
+"""Settle dampers act fully up to this share of the settle, fade out linearly until OFF."""
+
+
+@dataclass(frozen=True)
+class ConsistVehicle:
+    """One vehicle of a 3-D consist: its name, ``[mbs]`` data and length over couplers."""
+
+    name: str
+    wagon: MbsWagon
+    length_m: float
+
+
+_TABLES: dict[tuple, WheelRailTable] = {}
+
+
+def wheel_rail_table(settings: Track3dSettings, *, radius_m: float) -> WheelRailTable:
+    """The contact table of the run's profile pair for wheels of *radius_m* (cached)."""
+    key = (settings.wheel_profiles, settings.rail_profiles, round(radius_m, 6),
+           settings.back_to_back_m, settings.rail_inclination_rad)
+    if key not in _TABLES:
+        setup = WheelsetTrack(nominal_radius_m=radius_m, back_to_back_m=settings.back_to_back_m,
+                              rail_inclination_rad=settings.rail_inclination_rad)
+        geometry = ContactGeometry(settings.wheel_profiles[1], settings.rail_profiles[1], setup,
+                                   wheel_left=settings.wheel_profiles[0],
+                                   rail_left=settings.rail_profiles[0],
+                                   multi_point_gap_m=3e-3)
+        _TABLES[key] = build_wheel_rail_table(geometry)
+    return _TABLES[key]
+
+
+def track_irregularity(settings: Track3dSettings, *, start_m: float,
+                       end_m: float) -> TrackIrregularity | None:
+    """The run's irregularity from ``[track3d]``: none, an FRA realisation, or a file."""
+    if settings.irregularity == "none":
+        return None
+    if settings.irregularity == "fra":
+        return fra_irregularity(start_m, end_m, track_class=settings.fra_class,
+                                seed=settings.irregularity_seed)
+    return read_measured_irregularity(settings.irregularity)
+
+
+class Consist3d:
+    """A built 3-D consist; :meth:`run` it once."""
+
+    def __init__(self, *, model: MbsModel, alignment: Alignment, wagons: Sequence[WagonHandle],
+                 contacts: Sequence[WheelRailHandle], joins: Sequence[JoinHandle],
+                 rails: Rails, controller: SpeedController | None, scene: Scene,
+                 settle_s: float, start_s_m: float, equilibrium: str) -> None:
+        self.model = model
+        self.alignment = alignment
+        self.wagons = tuple(wagons)
+        self.contacts = tuple(contacts)
+        self.joins = tuple(joins)
+        self.rails = rails
+        self.controller = controller
+        self.scene = scene
+        self.settle_s = float(settle_s)
+        self.start_s_m = float(start_s_m)
+        self.equilibrium = equilibrium
+        self._lead_s = float(start_s_m)
+        self._ran = False
+        self.wall_s: dict[str, float] = {}
+
+    @property
+    def n_bodies(self) -> int:
+        return len(self.model.bodies)
+
+    @property
+    def n_contacts(self) -> int:
+        return 2 * len(self.contacts)
+
+    @property
+    def mass_kg(self) -> float:
+        """Mass of the vehicles (track masses excluded)."""
+        return float(sum(w.data.total_mass_kg for w in self.wagons))
+
+    def lead_route_position_m(self) -> float:
+        """Current route position of the lead car body's centre (updated once per step)."""
+        return self._lead_s
+
+    def _track_lead(self, _t_s: float) -> None:
+        p = self.model.position(self.wagons[0].body)
+        s = self._lead_s
+        for _ in range(2):  # projection onto the centre line: s <- s + (p - c(s)) . t(s)
+            c = np.asarray(self.alignment.position(s), dtype=float)
+            t = np.asarray(self.alignment.frame(s)[0], dtype=float)
+            s = s + float(np.dot(p - c, t))
+        self._lead_s = s
+
+    def _sample(self, t_s: float) -> dict[str, float]:
+        model = self.model
+        out = {"time_s": t_s - self.settle_s, "distance_m": self._lead_s}
+        for contact in self.contacts:
+            out.update(contact.sample(model))
+        for wagon in self.wagons:
+            out.update(wagon.sample(model))
+            t = np.asarray(self.alignment.frame(self.rails.route_position_m(
+                wagon.wheelsets[0]))[0], dtype=float)
+            out[f"v{wagon.vehicle}_speed_kmh"] = 3.6 * float(np.dot(
+                model.velocity(wagon.body), t))
+        for k, join in enumerate(self.joins, start=1):
+            out[f"join{k}_force_kN"] = 1e-3 * join_force_n(model, join)
+        if self.controller is not None:
+            out["speed_control_force_kN"] = 1e-3 * self.controller.force_n
+        return out
+
+    def run(self, duration_s: float, *, output_interval_s: float,
+            progress: bool = False) -> dict[str, np.ndarray]:
+        """Settle, then run *duration_s*; return the histories ``{column: array}`` (t >= 0).
+
+        Raises
+        ------
+        SolverError
+            When the solve diverges (time, body and cause named).
+        """
+        if self._ran:
+            raise InputError("a 3-D consist runs once; build a new one for another run")
+        if not (duration_s > 0.0 and math.isfinite(duration_s)):
+            raise InputError(f"3-D run duration {duration_s!r} s; expected > 0")
+        self._ran = True
+        model = self.model
+        step = model.settings.step_s
+        rows: list[dict[str, float]] = []
+        t_first = self.settle_s - 0.5 * step
+
+        def sampler(t_s: float) -> None:
+            if t_s >= t_first:
+                rows.append(self._sample(t_s))
+
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=round(self.settle_s + duration_s, 3), unit="s sim",
+                       desc="3-D run", leave=False)
+            last = [0.0]
+
+            def tick(t_s: float) -> None:
+                if t_s - last[0] >= 0.1:
+                    bar.update(round(t_s - last[0], 3))
+                    last[0] = t_s
+
+            model.add_pre_step(tick)
+        # the settle's end must be a sample time: sample relative to t = 0 on a grid that
+        # contains settle_s (settle_s is a whole number of output intervals, checked at build)
+        model.add_sampler(output_interval_s, sampler)
+        started = time.perf_counter()
+        try:
+            if self.equilibrium == "static":
+                velocities = np.asarray(model.mbs.systemData.GetODE2Coordinates_t(
+                    configuration=_initial()))
+                solve_static(model)
+                _restore_velocities(model, velocities)
+                self.wall_s["static"] = time.perf_counter() - started
+            model.solve(self.settle_s + duration_s)
+        finally:
+            if bar is not None:
+                bar.close()
+        self.wall_s["solve"] = time.perf_counter() - started
+        if not rows:
+            raise InputError("3-D run: no samples after the settle")
+        return {key: np.array([r[key] for r in rows]) for key in rows[0]}
+
+    def meshes(self):
+        """Body shapes at the current pose (for :mod:`trainsim3d.report.scene3d`)."""
+        return self.scene.meshes(self.model)
+
+
+def _initial():
+    import exudyn as exu
+
+    return exu.ConfigurationType.Initial
+
+
+def _restore_velocities(model: MbsModel, velocities: np.ndarray) -> None:
+    import exudyn as exu
+
+    for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+        model.mbs.systemData.SetODE2Coordinates_t(velocities.tolist(), configuration=config)
+
+
+class SettleDampers:
+    """Temporary vertical dampers from vehicle bodies to ground during the settle."""
+
+    def __init__(self, model: MbsModel, bodies, *, settle_s: float) -> None:
+        import exudyn.itemInterface as eii
+
+        self.model = model
+        self.settle_s = float(settle_s)
+        self._items = []
+        for body in bodies:
+            c = 2.0 * SETTLE_DAMPING_OMEGA_RADPS * body.mass_kg
+            ground = model.ground_marker(model.position(body))
+            marker = model.body_marker(body)
+            obj = model.mbs.AddObject(eii.ObjectConnectorCartesianSpringDamper(
+                markerNumbers=[ground, marker], stiffness=[0.0, 0.0, 0.0],
+                damping=[0.0, 0.0, c]))
+            self._items.append((int(obj), c))
+        self._off = False
+        model.add_pre_step(self._update)
+
+    def factor(self, t_s: float) -> float:
+        """Share of the full damping at time *t_s* (1, then a linear fade, then 0)."""
+        hold, off = SETTLE_DAMPING_HOLD * self.settle_s, SETTLE_DAMPING_OFF * self.settle_s
+        if t_s <= hold:
+            return 1.0
+        if t_s >= off:
+            return 0.0
+        return (off - t_s) / (off - hold)
+
+    def _update(self, t_s: float) -> None:
+        if self._off:
+            return
+        f = self.factor(t_s)
+        for obj, c in self._items:
+            if f == 0.0:
+                self.model.mbs.SetObjectParameter(obj, "activeConnector", False)
+            else:
+                self.model.mbs.SetObjectParameter(obj, "damping", [0.0, 0.0, f * c])
+        self._off = f == 0.0
+
+
+def _tangent_at(alignment: Alignment, rails: Rails, wheelset) -> np.ndarray:
+    """Track tangent at a wheelset's current route position (end draft keys: the end axle's,
+    a few decimetres away, 0.001 rad on a 300 m curve)."""
+    return np.asarray(alignment.frame(rails.route_position_m(wheelset))[0], dtype=float)
+
+
+def _vehicle_bodies(wagon: WagonHandle):
+    """Car body, bolsters and side frames (the sprung and semi-sprung bodies)."""
+    out = [wagon.body]
+    for bogie in wagon.bogies:
+        out.append(bogie.bolster)
+        out.extend(bogie.side_frames)
+    return out
+
+
+def _add_shapes(scene: Scene, wagon: WagonHandle) -> None:
+    data = wagon.data
+    half_length = data.body.draft_key_x_m
+    body_height = max(0.5, 2.0 * (data.body.cg_height_m - data.centre_plate.height_m))
+    scene.add_box(wagon.body, (2.0 * half_length, 3.0, body_height),
+                  offset_m=(0.0, 0.0, data.centre_plate.height_m - data.body.cg_height_m
+                            + 0.5 * body_height), color=(170, 70, 50, 255))
+    for bogie in wagon.bogies:
+        scene.add_box(bogie.bolster, (0.4, 2.4, 0.3), color=(60, 60, 70, 255))
+        for frame in bogie.side_frames:
+            scene.add_box(frame, (data.bogie.wheelbase_m + 0.6, 0.2, 0.35),
+                          color=(70, 70, 80, 255))
+    for ws in wagon.wheelsets:
+        scene.add_wheelset_shape(ws.body, radius_m=ws.radius_m,
+                                 half_spacing_m=ws.contact_half_spacing_m)
+
+
+def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
+                  settings: Track3dSettings, start_s_m: float, speed_mps: float,
+                  equilibrium: str = "settle") -> Consist3d:
+    """Build a 3-D consist: wagons, contact, rails, joins and speed holding (module docstring).
+
+    Parameters
+    ----------
+    vehicles
+        Front to rear; each wagon faces +s (the direction of travel).
+    alignment
+        The route.
+    settings
+        The run's ``[track3d]`` settings (profiles, creep law, friction per rail, support
+        model, irregularity, step, settle, joins, speed control).
+    start_s_m
+        Route position of the lead car body's centre at ``t = 0`` (after the settle).
+    speed_mps
+        Start speed, held by the controller when ``settings.speed_control``.
+    equilibrium
+        ``"settle"`` or ``"static"`` (module docstring).
+    """
+    if not vehicles:
+        raise InputError("3-D consist: no vehicles")
+    if equilibrium not in EQUILIBRIA:
+        raise InputError(f"3-D consist: equilibrium '{equilibrium}' is not valid; valid: "
+                         f"{', '.join(EQUILIBRIA)}")
+    if not (speed_mps >= 0.0 and math.isfinite(speed_mps)):
+        raise InputError(f"3-D consist: start speed {speed_mps!r} m/s; expected >= 0")
+    ratio = settings.settle_s / settings.output_interval_s
+    if abs(ratio - round(ratio)) > 1e-6 * max(1.0, ratio):
+        raise InputError(f"{settings.where}: settle_s = {settings.settle_s:g} s is not a whole "
+                         f"multiple of output_interval_s = {settings.output_interval_s:g} s")
+    model = MbsModel(settings=SolverSettings(step_s=settings.step_s))
+    # the lead body reaches start_s_m after the settle at the start speed
+    lead_s = float(start_s_m) - speed_mps * settings.settle_s
+    centres = [lead_s]
+    for front, rear in zip(vehicles, vehicles[1:]):
+        centres.append(centres[-1] - 0.5 * (front.length_m + rear.length_m))
+    wagons = [add_wagon(model, alignment, v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps)
+              for k, (v, s) in enumerate(zip(vehicles, centres), start=1)]
+    span = (centres[-1] - vehicles[-1].length_m, float(start_s_m) + 2000.0)
+    irregularity = track_irregularity(settings, start_m=max(alignment.start_m, span[0] - 50.0),
+                                      end_m=min(alignment.end_m, span[1]))
+    rails = Rails(model, alignment, support=settings.track_model, irregularity=irregularity)
+    contact_settings = WheelRailSettings(
+        creep_law=settings.creep_law,
+        friction_left=RailFriction(top=settings.friction_top[0],
+                                   gauge_face=settings.friction_flange[0]),
+        friction_right=RailFriction(top=settings.friction_top[1],
+                                    gauge_face=settings.friction_flange[1]))
+    contacts = []
+    for wagon in wagons:
+        for ws in wagon.wheelsets:
+            table = wheel_rail_table(settings, radius_m=ws.radius_m)
+            contacts.append(add_wheel_rail(model, ws, rails, table, settings=contact_settings))
+    joins = []
+    for k, (front, rear) in enumerate(zip(wagons, wagons[1:]), start=1):
+        joins.append(add_longitudinal_join(
+            model, f"join{k}", front_body=front.body,
+            front_point_m=front.draft_key_point_m("rear"), rear_body=rear.body,
+            rear_point_m=rear.draft_key_point_m("front"),
+            stiffness_n_per_m=settings.join_stiffness_n_per_m,
+            damping_ns_per_m=settings.join_damping_ns_per_m))
+    scene = Scene()
+    for wagon in wagons:
+        _add_shapes(scene, wagon)
+    consist = Consist3d(model=model, alignment=alignment, wagons=wagons, contacts=contacts,
+                        joins=joins, rails=rails, controller=None, scene=scene,
+                        settle_s=settings.settle_s, start_s_m=lead_s, equilibrium=equilibrium)
+    model.add_pre_step(consist._track_lead)
+    if settings.settle_s > 0.0:
+        SettleDampers(model, [b for w in wagons for b in _vehicle_bodies(w)],
+                      settle_s=settings.settle_s)
+    if settings.speed_control:
+        gains = pi_gains(consist.mass_kg,
+                         natural_frequency_radps=settings.speed_control_frequency_radps,
+                         damping_ratio=settings.speed_control_damping_ratio)
+        controller = SpeedController(gains, target_speed_mps=speed_mps, step_s=settings.step_s)
+        front = add_point_force(model, wagons[0].body, wagons[0].draft_key_point_m("front"))
+        rear = add_point_force(model, wagons[-1].body, wagons[-1].draft_key_point_m("rear"))
+        attach_speed_controller(
+            model, controller, lead_body=wagons[0].body,
+            tangent=lambda: np.asarray(alignment.frame(consist.lead_route_position_m())[0]),
+            front=front, rear=rear,
+            front_tangent=lambda: _tangent_at(alignment, rails, wagons[0].wheelsets[0]),
+            rear_tangent=lambda: _tangent_at(alignment, rails, wagons[-1].wheelsets[-1]))
+        consist.controller = controller
+    return consist

@@ -1,0 +1,212 @@
+"""Run a scenario with ``[scenario] fidelity = "3d"``: every vehicle of the consist in 3-D.
+
+:func:`run_3d` builds the consist with :func:`trainsim3d.mbs.build_consist` from the scenario's
+``[[consist]]`` (each vehicle file's ``[mbs]`` section), route, start position and speed and the
+``[track3d]`` settings, runs it for ``duration_s`` after the settle, and, given an output folder,
+writes there:
+
+- ``wheels.csv``: the histories (``time_s``, ``distance_m``, per wheel
+  ``v{V}_ws{W}_{left|right}_{Q|Y}_kN``, per wheelset ``v{V}_ws{W}_y_mm`` and
+  ``v{V}_ws{W}_yaw_mrad``, creepages, creep forces, contact positions, suspension
+  deflections, body accelerations, speeds, join and speed-control forces);
+- ``metrics.json``: ``wheels`` (:func:`trainsim3d.metrics.wheels.wheel_maxima`, ``outer`` set
+  where the run has a curve of one hand), the run's settings, code version and wall time;
+- ``scene.glb`` and ``scene.png`` (the bodies at the end of the run), PNG plots of the main
+  histories and ``report.html`` linking them (unless ``plots=False``).
+
+The folder is written under a temporary sibling name and renamed into place when complete, so
+an interrupted run never leaves a half-written result under the asked name.
+
+What a 3-D run does not model yet (refused with a clear error, not ignored): locomotives in
+3-D, traction notches and air-brake applications in ``[[driving]]`` (the brake shoes and
+locomotives are the next issue's), ``[[faults]]``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from trainsim3d import __version__
+from trainsim3d.errors import InputError
+
+CURVE_MIN_CURVATURE_1PM = 1.0 / 10000.0
+"""Below this |curvature| (R > 10 km) a run counts as on tangent track: no outer rail."""
+
+
+@dataclass(frozen=True)
+class Run3dResult:
+    """A finished 3-D run: its histories, metrics and (if written) output folder."""
+
+    histories: dict
+    metrics: dict
+    output_dir: Path | None
+
+
+def outer_side(curvature_1pm) -> str | None:
+    """The outer rail of the run's curve: ``"right"`` on a left curve (curvature > 0),
+    ``"left"`` on a right curve; None on tangent track or when the run has curves of both hands
+    (an S-curve: there is no single outer rail)."""
+    k = np.asarray(curvature_1pm, dtype=float)
+    left = bool(np.any(k > CURVE_MIN_CURVATURE_1PM))
+    right = bool(np.any(k < -CURVE_MIN_CURVATURE_1PM))
+    if left == right:
+        return None
+    return "right" if left else "left"
+
+
+def _git_revision() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, cwd=Path(__file__).resolve().parent, timeout=5)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _check_schedule(scenario) -> None:
+    where = f"{scenario.path}"
+    for k, event in enumerate(scenario.controls, start=1):
+        if event.brake or event.emergency:
+            raise InputError(f"{where} [[driving]] #{k}: a 3-D run cannot brake yet (brake shoes "
+                             "in 3-D are the next issue); a run of wagons holds its start speed")
+        if any(abs(n) > 0 for n in event.notches.values()):
+            raise InputError(f"{where} [[driving]] #{k}: traction notches need locomotives, "
+                             "which are not built in 3-D yet")
+    if scenario.raw.get("faults"):
+        raise InputError(f"{where} [[faults]]: locomotive faults need 3-D locomotives (not "
+                         "built yet)")
+
+
+def consist_vehicles(scenario) -> list:
+    """The scenario's vehicles as :class:`trainsim3d.mbs.ConsistVehicle` (``[mbs]`` data)."""
+    from trainsim3d.params.mbs import load_mbs_wagon
+    from trainsim3d.params.scenario import resolve_path
+
+    names = []
+    for entry in scenario.raw["consist"]:
+        name = entry["vehicle"]
+        ref = str(resolve_path(name, scenario.path)) if name.endswith(".toml") else name
+        names.extend([ref] * int(entry.get("count", 1)))
+    from trainsim3d.mbs import ConsistVehicle
+
+    out, cache = [], {}
+    for k, (ref, spec) in enumerate(zip(names, scenario.model.vehicles), start=1):
+        if spec.kind == "locomotive":
+            raise InputError(f"{scenario.path} [[consist]]: vehicle {k} ({ref}) is a locomotive;"
+                             " locomotives are not built in 3-D yet (wagons only)")
+        if ref not in cache:
+            cache[ref] = load_mbs_wagon(ref)
+        out.append(ConsistVehicle(name=ref, wagon=cache[ref], length_m=spec.length_m))
+    if len(out) > 6:
+        raise InputError(f"{scenario.path} [[consist]]: {len(out)} vehicles in 3-D; fidelity "
+                         "'3d' is for one to a few vehicles (at most 6): use a shorter consist")
+    return out
+
+
+def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = False,
+           plots: bool = True) -> Run3dResult:
+    """Build, run and (given *output_dir*) write a ``fidelity = "3d"`` scenario run."""
+    from trainsim3d.mbs import build_consist
+    from trainsim3d.metrics.wheels import wheel_maxima
+
+    if scenario.fidelity != "3d" or scenario.track3d is None:
+        raise InputError(f"{scenario.path}: run_3d needs [scenario] fidelity = '3d'")
+    settings = scenario.track3d
+    _check_schedule(scenario)
+    vehicles = consist_vehicles(scenario)
+    started = time.perf_counter()
+    consist = build_consist(vehicles, scenario.route, settings=settings,
+                            start_s_m=scenario.start_position_m,
+                            speed_mps=scenario.start_speed_mps,
+                            equilibrium=settings.equilibrium)
+    built = time.perf_counter()
+    histories = consist.run(scenario.duration_s, output_interval_s=settings.output_interval_s,
+                            progress=progress)
+    wall = time.perf_counter() - started
+    distance = histories["distance_m"]
+    curvature = scenario.route.curvature(np.clip(distance, scenario.route.start_m,
+                                                 scenario.route.end_m))
+    side = outer_side(curvature)
+    import exudyn
+
+    metrics = {
+        "scenario": scenario.name, "scenario_file": str(scenario.path),
+        "source": scenario.source, "route": str(scenario.route_path), "fidelity": "3d",
+        "vehicles": len(vehicles), "vehicle_names": [v.name for v in vehicles],
+        "bodies": consist.n_bodies, "contacts": consist.n_contacts,
+        "mass_t": consist.mass_kg / 1000.0,
+        "duration_s": scenario.duration_s, "settle_s": settings.settle_s,
+        "start_position_m": scenario.start_position_m,
+        "start_speed_kmh": scenario.start_speed_mps * 3.6,
+        "final_speed_kmh": float(histories["v1_speed_kmh"][-1]),
+        "outer_side": side,
+        "min_radius_m": (float(1.0 / np.max(np.abs(curvature)))
+                         if np.max(np.abs(curvature)) > CURVE_MIN_CURVATURE_1PM else None),
+        "wheels": wheel_maxima(histories, distance_m=distance, outer_side=side),
+        "settings": {k: (list(v) if isinstance(v, tuple) else v)
+                     for k, v in asdict(settings).items()},
+        "wall_s": wall, "wall_build_s": built - started,
+        "wall_per_simulated_s": (wall - (built - started))
+        / (scenario.duration_s + settings.settle_s),
+        "code_version": {"trainsim3d": __version__, "git": _git_revision(),
+                         "exudyn": exudyn.__version__, "python": platform.python_version()},
+        "inputs": scenario.raw,
+    }
+    out = None
+    if output_dir is not None:
+        out = _write(Path(output_dir), histories, metrics, consist, plots=plots)
+    return Run3dResult(histories=histories, metrics=metrics, output_dir=out)
+
+
+def _write(out: Path, histories: dict, metrics: dict, consist, *, plots: bool) -> Path:
+    from trainsim3d.report.run3d import plot_3d_histories, write_3d_report, write_wheels_csv
+
+    out = out.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    try:
+        write_wheels_csv(histories, tmp / "wheels.csv")
+        files = ["wheels.csv", "metrics.json"]
+        if plots:
+            from trainsim3d.report.scene3d import export_glb, render_png
+
+            meshes = consist.meshes()
+            export_glb(meshes, tmp / "scene.glb")
+            render_png(meshes, tmp / "scene.png", title=f"{metrics['scenario']}: end of run")
+            pngs = plot_3d_histories(histories, tmp, title=metrics["scenario"])
+            write_3d_report(metrics, pngs, tmp, scene_files=["scene.glb", "scene.png"])
+            files += ["scene.glb", "scene.png", "report.html", *[p.name for p in pngs]]
+        metrics["outputs"] = files
+        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2, default=_json_default))
+        old = None
+        if out.exists():
+            old = out.parent / f".{out.name}.old-{os.getpid()}"
+            out.rename(old)
+        tmp.rename(out)
+        if old is not None:
+            shutil.rmtree(old)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return str(value)
