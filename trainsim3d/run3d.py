@@ -127,8 +127,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
     started = time.perf_counter()
     consist = build_consist(vehicles, scenario.route, settings=settings,
                             start_s_m=scenario.start_position_m,
-                            speed_mps=scenario.start_speed_mps,
-                            equilibrium=settings.equilibrium)
+                            speed_mps=scenario.start_speed_mps)
     built = time.perf_counter()
     histories = consist.run(scenario.duration_s, output_interval_s=settings.output_interval_s,
                             progress=progress)

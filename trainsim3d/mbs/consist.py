@@ -9,26 +9,22 @@ longitudinal spring-dampers of :mod:`trainsim3d.mbs.joins` (until the 3-D couple
 holds the start speed with the PI controller of :mod:`trainsim3d.mbs.speed_control` acting at
 the end draft keys.
 
-Equilibrium before the run (``equilibrium``):
+Equilibrium before the run: a dynamic settle. The model starts from the build pose (every
+spring unstrained, wheels on the rails without load) at the start speed, every body already
+in steady curving (:func:`set_curving_velocities`), and runs ``settle_s`` with the speed held.
+The drop onto the springs (about 45 mm of load-spring travel for a loaded C80) is barely
+damped by the wedges alone (measured: +-30 mm bounce left after 1 s), so during the settle
+every vehicle body except the wheelsets gets a temporary vertical damper to ground,
+``c = 2 omega_s m`` with ``omega_s = 2 pi 2 Hz`` (critical for a 2 Hz bounce), acting on the
+global vertical velocity only (the forward motion is not braked); it is held for the first half
+of the settle, faded to zero by 80 % of it and then switched off, so the last fifth of the
+settle and the whole run see the undisturbed model. Measured on a loaded C80 on tangent track
+at 60 km/h: wheel loads sum to 981.15 kN against its 981.0 kN weight after a 1 s settle.
 
-``"settle"``
-    a dynamic settle: the model starts from the build pose (every spring unstrained, wheels on
-    the rails without load) at the start speed and runs ``settle_s`` with the speed held. The
-    drop onto the springs (about 70 mm of load-spring travel for a loaded C80) is barely damped
-    by the wedges alone (measured: +-30 mm bounce left after 1 s), so during the settle every
-    vehicle body (not the wheelsets and track masses) gets a temporary vertical damper to
-    ground, ``c = 2 omega_s m`` with ``omega_s = 2 pi 2 Hz`` (critical for a 2 Hz bounce),
-    acting on the global vertical velocity only (the forward motion is not braked); it is held
-    for the first half of the settle, ramped to zero by 80 % of it and then switched off, so
-    the last fifth of the settle and the whole run see the undisturbed model.
-``"static"``
-    Exudyn's static solver with its stabiliser (:func:`trainsim3d.mbs.equilibrium.
-    solve_static`) at rest, the build velocities (rolling at the start speed) restored after it,
-    then the settle (the curving state at speed differs from the one at rest). Measured on a
-    loaded C80 with the wheel-rail contact: Newton diverges from the unloaded build pose in the
-    first load step (10, 20 or 50 load steps, stabiliser 1-100: the Hertz contact has no
-    stiffness at zero penetration and the first step overshoots), so ``"settle"`` is the
-    default and ``"static"`` is kept for models that converge.
+Exudyn's static solver (Newton with the mass-proportional stabiliser, gravity in 10, 20 or 50
+load steps, stabiliser 1-100) diverged in its first load step from the unloaded build pose on
+the same wagon: the Hertz contact has no stiffness at zero penetration and the first Newton
+step overshoots by orders of magnitude. So the static solver is not offered.
 
 Histories (:meth:`Consist3d.run`) start at the end of the settle (``time_s = 0``): ``time_s``,
 ``distance_m`` (route position of the lead car body's centre), per wheel and wheelset the
@@ -53,7 +49,6 @@ import numpy as np
 from trainsim3d.contact import ContactGeometry, WheelsetTrack
 from trainsim3d.errors import InputError
 from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
-from trainsim3d.mbs.equilibrium import solve_static
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
 from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.scene import Scene
@@ -68,7 +63,6 @@ from trainsim3d.params.track3d import Track3dSettings
 from trainsim3d.track import Alignment, TrackIrregularity, fra_irregularity
 from trainsim3d.track import read_measured_irregularity
 
-EQUILIBRIA = ("settle", "static")
 SETTLE_DAMPING_OMEGA_RADPS = 2.0 * math.pi * 2.0
 """Settle dampers: c = 2 omega m, critical for a 2 Hz bounce of each body on its springs."""
 SETTLE_DAMPING_HOLD = 0.5
@@ -120,7 +114,7 @@ class Consist3d:
     def __init__(self, *, model: MbsModel, alignment: Alignment, wagons: Sequence[WagonHandle],
                  contacts: Sequence[WheelRailHandle], joins: Sequence[JoinHandle],
                  rails: Rails, controller: SpeedController | None, scene: Scene,
-                 settle_s: float, start_s_m: float, equilibrium: str) -> None:
+                 settle_s: float, start_s_m: float, speed_mps: float) -> None:
         self.model = model
         self.alignment = alignment
         self.wagons = tuple(wagons)
@@ -131,7 +125,7 @@ class Consist3d:
         self.scene = scene
         self.settle_s = float(settle_s)
         self.start_s_m = float(start_s_m)
-        self.equilibrium = equilibrium
+        self.speed_mps = float(speed_mps)
         self._lead_s = float(start_s_m)
         self._ran = False
         self.wall_s: dict[str, float] = {}
@@ -220,13 +214,9 @@ class Consist3d:
         # contains settle_s (settle_s is a whole number of output intervals, checked at build)
         model.add_sampler(output_interval_s, sampler)
         started = time.perf_counter()
+        set_curving_velocities(model, self.alignment, speed_mps=self.speed_mps,
+                               s_guess_m=self._lead_s)
         try:
-            if self.equilibrium == "static":
-                velocities = np.asarray(model.mbs.systemData.GetODE2Coordinates_t(
-                    configuration=_initial()))
-                solve_static(model)
-                _restore_velocities(model, velocities)
-                self.wall_s["static"] = time.perf_counter() - started
             model.solve(self.settle_s + duration_s)
         finally:
             if bar is not None:
@@ -241,17 +231,51 @@ class Consist3d:
         return self.scene.meshes(self.model)
 
 
-def _initial():
+def project_on_route(alignment: Alignment, position_m: np.ndarray, *, s_guess_m: float,
+                     iterations: int = 6) -> float:
+    """Route position of the point of the centre line nearest to *position_m* (plan sense).
+
+    Newton on the tangential distance, ``s <- s + (p - c(s)) . t(s)``: the error shrinks by
+    about ``kappa d`` per iteration (d the distance from the guess), so six iterations reach
+    1e-9 m for points within 30 m of the guess on a 300 m curve.
+    """
+    s = float(s_guess_m)
+    for _ in range(iterations):
+        c = np.asarray(alignment.position(s), dtype=float)
+        t = np.asarray(alignment.frame(s)[0], dtype=float)
+        s = float(np.clip(s + float(np.dot(position_m - c, t)), alignment.start_m,
+                          alignment.end_m))
+    return s
+
+
+def set_curving_velocities(model: MbsModel, alignment: Alignment, *, speed_mps: float,
+                           s_guess_m: float) -> None:
+    """Start every body in steady curving: add the yaw rate ``V kappa(s)`` about the track's
+    up axis ``u(s)`` at the body's route position to the angular velocity the builders set
+    (forward speed and wheel spin). Without it the bodies start with no yaw rate and the
+    wheelsets run into the outer flange within 0.3 s of a curved start (measured: 9 mm, the
+    flange, at 39 and 72 km/h on R 400 m).
+
+    Rotation-vector nodes keep the angular velocity in body axes (measured: a body rotated
+    by R with a global angular velocity w holds R^T w), so ``R^T V kappa u`` is added there.
+    Bodies on tangent track are unchanged.
+    """
     import exudyn as exu
 
-    return exu.ConfigurationType.Initial
-
-
-def _restore_velocities(model: MbsModel, velocities: np.ndarray) -> None:
-    import exudyn as exu
-
+    model.assemble()
+    sd = model.mbs.systemData
+    v = np.asarray(sd.GetODE2Coordinates_t(configuration=exu.ConfigurationType.Initial),
+                   dtype=float)
+    for body in model.bodies.values():
+        s = project_on_route(alignment, model.position(body), s_guess_m=s_guess_m)
+        kappa = float(alignment.curvature(s))
+        if kappa == 0.0:
+            continue
+        up = np.asarray(alignment.frame(s)[2], dtype=float)
+        idx = model.mbs.GetNodeODE2Index(body._node)
+        v[idx + 3:idx + 6] += model.rotation(body).T @ (speed_mps * kappa * up)
     for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
-        model.mbs.systemData.SetODE2Coordinates_t(velocities.tolist(), configuration=config)
+        sd.SetODE2Coordinates_t(v.tolist(), configuration=config)
 
 
 class SettleDampers:
@@ -328,8 +352,8 @@ def _add_shapes(scene: Scene, wagon: WagonHandle) -> None:
 
 
 def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
-                  settings: Track3dSettings, start_s_m: float, speed_mps: float,
-                  equilibrium: str = "settle") -> Consist3d:
+                  settings: Track3dSettings, start_s_m: float,
+                  speed_mps: float) -> Consist3d:
     """Build a 3-D consist: wagons, contact, rails, joins and speed holding (module docstring).
 
     Parameters
@@ -345,14 +369,9 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
         Route position of the lead car body's centre at ``t = 0`` (after the settle).
     speed_mps
         Start speed, held by the controller when ``settings.speed_control``.
-    equilibrium
-        ``"settle"`` or ``"static"`` (module docstring).
     """
     if not vehicles:
         raise InputError("3-D consist: no vehicles")
-    if equilibrium not in EQUILIBRIA:
-        raise InputError(f"3-D consist: equilibrium '{equilibrium}' is not valid; valid: "
-                         f"{', '.join(EQUILIBRIA)}")
     if not (speed_mps >= 0.0 and math.isfinite(speed_mps)):
         raise InputError(f"3-D consist: start speed {speed_mps!r} m/s; expected >= 0")
     ratio = settings.settle_s / settings.output_interval_s
@@ -395,7 +414,7 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
         _add_shapes(scene, wagon)
     consist = Consist3d(model=model, alignment=alignment, wagons=wagons, contacts=contacts,
                         joins=joins, rails=rails, controller=None, scene=scene,
-                        settle_s=settings.settle_s, start_s_m=lead_s, equilibrium=equilibrium)
+                        settle_s=settings.settle_s, start_s_m=lead_s, speed_mps=speed_mps)
     model.add_pre_step(consist._track_lead)
     if settings.settle_s > 0.0:
         SettleDampers(model, [b for w in wagons for b in _vehicle_bodies(w)],

@@ -22,8 +22,6 @@ Layout (every key optional; defaults in brackets)::
     step_s = 5e-4                    # fixed solver step (s)
     output_interval_s = 0.01         # history sample interval (s)
     settle_s = 1.0                   # dynamic settle before t = 0 with the start speed held
-    equilibrium = "settle"           # "settle" (dynamic, from the unloaded build pose) or
-                                     # "static" (static solve at rest, then the settle)
     join_stiffness_n_per_m = 2e7     # plain longitudinal spring-damper between neighbours'
     join_damping_ns_per_m = 2e5      #   draft keys (until the 3-D couplers exist)
     speed_control = true             # PI on the lead body's speed at the end draft keys
@@ -72,7 +70,6 @@ TRACK3D = (
           dimension="time", unit="s"),
     Field("settle_s", required=False, default=1.0, min=0.0, max=30.0, dimension="time",
           unit="s"),
-    Field("equilibrium", "str", required=False, default="settle", choices=("settle", "static")),
     Field("join_stiffness_n_per_m", required=False, default=2e7, min=1e4, max=1e10),
     Field("join_damping_ns_per_m", required=False, default=2e5, min=0.0, max=1e8),
     Field("speed_control", "bool", required=False, default=True),
@@ -105,7 +102,6 @@ class Track3dSettings:
     step_s: float = 5e-4
     output_interval_s: float = 0.01
     settle_s: float = 1.0
-    equilibrium: str = "settle"
     join_stiffness_n_per_m: float = 2e7
     join_damping_ns_per_m: float = 2e5
     speed_control: bool = True
@@ -155,7 +151,6 @@ def track3d_from_table(table: dict | None, *, where: str) -> Track3dSettings:
         creep_law=v["creep_law"], rail_inclination_rad=v["rail_inclination_rad"],
         back_to_back_m=v["back_to_back_m"], friction_top=top, friction_flange=flange,
         step_s=v["step_s"], output_interval_s=v["output_interval_s"], settle_s=v["settle_s"],
-        equilibrium=v["equilibrium"],
         join_stiffness_n_per_m=v["join_stiffness_n_per_m"],
         join_damping_ns_per_m=v["join_damping_ns_per_m"], speed_control=v["speed_control"],
         speed_control_frequency_radps=v["speed_control_frequency_radps"],
