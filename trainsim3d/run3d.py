@@ -38,6 +38,7 @@ import numpy as np
 
 from trainsim3d import __version__
 from trainsim3d.errors import InputError
+from trainsim3d.params.track3d import check_track3d_names
 
 CURVE_MIN_CURVATURE_1PM = 1.0 / 10000.0
 """Below this |curvature| (R > 10 km) a run counts as on tangent track: no outer rail."""
@@ -71,6 +72,26 @@ def _git_revision() -> str:
         return out.stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
+
+
+PATH_SUFFIXES = (".toml", ".csv", ".prw", ".prr", ".txt", ".dat")
+
+
+def resolve_track3d_paths(settings, scenario_path: Path):
+    """``[track3d]`` values that are file names, resolved relative to the scenario file (then
+    the repository root), like every other path of a scenario."""
+    from dataclasses import replace
+
+    from trainsim3d.params.scenario import resolve_path
+
+    def fix(value: str) -> str:
+        return str(resolve_path(value, Path(scenario_path))) \
+            if value.lower().endswith(PATH_SUFFIXES) else value
+
+    return replace(settings, track_model=fix(settings.track_model),
+                   irregularity=fix(settings.irregularity),
+                   wheel_profiles=tuple(fix(v) for v in settings.wheel_profiles),
+                   rail_profiles=tuple(fix(v) for v in settings.rail_profiles))
 
 
 def _check_schedule(scenario) -> None:
@@ -121,7 +142,8 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
 
     if scenario.fidelity != "3d" or scenario.track3d is None:
         raise InputError(f"{scenario.path}: run_3d needs [scenario] fidelity = '3d'")
-    settings = scenario.track3d
+    settings = resolve_track3d_paths(scenario.track3d, scenario.path)
+    check_track3d_names(settings)
     _check_schedule(scenario)
     vehicles = consist_vehicles(scenario)
     started = time.perf_counter()

@@ -13,7 +13,7 @@ Layout (every key optional; defaults in brackets)::
     wheel_profile_left / wheel_profile_right   # instead of wheel_profile, per side
     rail_profile = "CHN60"           # registered name or path, both rails
     rail_profile_left / rail_profile_right     # instead of rail_profile, per side
-    creep_law = "fastsim"            # a name of trainsim3d.contact's compiled laws
+    creep_law = "shen_hedrick_elkins"   # a name of trainsim3d.contact's compiled laws (FAST_LAWS)
     rail_inclination_rad = 0.025     # rail cant (1:40 on Chinese and UIC lines)
     back_to_back_m = 1.353           # wheelset back-to-back (Chinese freight wheelsets)
     friction_top = 0.3               # wheel-rail friction on the rail head, both rails
@@ -28,9 +28,10 @@ Layout (every key optional; defaults in brackets)::
     speed_control_frequency_radps = 1.0   # closed-loop natural frequency of that PI
     speed_control_damping_ratio = 1.0     # closed-loop damping ratio of that PI
 
-Names of track models, profiles and creep laws are checked where they are loaded (in
-:mod:`trainsim3d.mbs`), with the file and key named in the error; this module checks types,
-ranges and combinations. Friction values on the rail head and the gauge face are separate so
+Names of track models, profiles and creep laws are checked by
+:func:`check_track3d_names` (against the registries of trainsim3d.track and
+trainsim3d.contact, called by the 3-D runner before building), with the file and key named in
+the error; this module's loader checks types, ranges and combinations. Friction values on the rail head and the gauge face are separate so
 that dry, wet and lubricated-flange runs can be stated.
 """
 
@@ -54,7 +55,7 @@ TRACK3D = (
     Field("rail_profile", "str", required=False, default=None),
     Field("rail_profile_left", "str", required=False, default=None),
     Field("rail_profile_right", "str", required=False, default=None),
-    Field("creep_law", "str", required=False, default="fastsim"),
+    Field("creep_law", "str", required=False, default="shen_hedrick_elkins"),
     Field("rail_inclination_rad", required=False, default=0.025, min=0.0, max=0.1),
     Field("back_to_back_m", required=False, default=1.353, min=1.3, max=1.4, dimension="length",
           unit="m"),
@@ -94,7 +95,7 @@ class Track3dSettings:
     irregularity_seed: int | None = None
     wheel_profiles: tuple[str, str] = (DEFAULT_WHEEL_PROFILE, DEFAULT_WHEEL_PROFILE)
     rail_profiles: tuple[str, str] = (DEFAULT_RAIL_PROFILE, DEFAULT_RAIL_PROFILE)
-    creep_law: str = "fastsim"
+    creep_law: str = "shen_hedrick_elkins"
     rail_inclination_rad: float = 0.025
     back_to_back_m: float = 1.353
     friction_top: tuple[float, float] = (DEFAULT_FRICTION, DEFAULT_FRICTION)
@@ -155,3 +156,38 @@ def track3d_from_table(table: dict | None, *, where: str) -> Track3dSettings:
         join_damping_ns_per_m=v["join_damping_ns_per_m"], speed_control=v["speed_control"],
         speed_control_frequency_radps=v["speed_control_frequency_radps"],
         speed_control_damping_ratio=v["speed_control_damping_ratio"], where=where)
+
+
+def check_track3d_names(settings: Track3dSettings, *, base_dir=None) -> None:
+    """Check the names in *settings* against the registries: track support models (a name of
+    ``trainsim3d.track.TRACK_MODELS`` or a ``.toml`` path), profiles (registered names or
+    existing files), creep laws (``trainsim3d.contact.FAST_LAWS``), irregularity files.
+
+    Imported lazily: params/ stays below track/ and contact/ in the module table; this check
+    runs in the 3-D runner, which sits above both.
+    """
+    from pathlib import Path
+
+    from trainsim3d.contact import FAST_LAWS, available_profiles
+    from trainsim3d.errors import closest_name
+    from trainsim3d.track import TRACK_MODELS
+
+    where = settings.where
+    if settings.track_model not in TRACK_MODELS and not settings.track_model.endswith(".toml"):
+        raise InputError(f"{where} track_model: '{settings.track_model}' is not a track model"
+                         f"{closest_name(settings.track_model, TRACK_MODELS)}; valid: "
+                         f"{', '.join(TRACK_MODELS)} or a .toml path")
+    if settings.creep_law not in FAST_LAWS:
+        raise InputError(f"{where} creep_law: '{settings.creep_law}' is not valid"
+                         f"{closest_name(settings.creep_law, FAST_LAWS)}; valid: "
+                         f"{', '.join(FAST_LAWS)}")
+    for kind, names in (("wheel", settings.wheel_profiles), ("rail", settings.rail_profiles)):
+        registry = available_profiles(kind)
+        for side, name in zip(SIDES, names):
+            if name.upper() not in registry and not Path(name).is_file():
+                raise InputError(f"{where} {kind}_profile ({side}): '{name}' is neither a "
+                                 f"registered {kind} profile{closest_name(name.upper(), registry)}"
+                                 f" nor a file; registered: {', '.join(sorted(registry))}")
+    if settings.irregularity not in ("none", "fra") and not Path(settings.irregularity).is_file():
+        raise InputError(f"{where} irregularity: '{settings.irregularity}' is not 'none', 'fra' "
+                         "or an existing measured-irregularity file")

@@ -1,0 +1,84 @@
+"""`trainsim3d run` on a fidelity-3d scenario: the files it writes, static wheel loads, errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from trainsim3d.cli import main
+from trainsim3d.units import G_MPS2
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _scenario(tmp_path, *, consist='vehicle = "c80"', driving="", duration=0.2) -> Path:
+    path = tmp_path / "one_c80.toml"
+    path.write_text(f"""[meta]
+name = "one C80 on tangent track (3-D)"
+[scenario]
+route = "{ROOT / 'track' / 'level_tangent_10km.toml'}"
+start_m = 200.0
+start_speed_kmh = 60.0
+duration_s = {duration}
+fidelity = "3d"
+[[consist]]
+{consist}
+{driving}
+[track3d]
+settle_s = 1.0
+output_interval_s = 0.01
+""")
+    return path
+
+
+def test_run_3d_writes_its_files_and_wheel_loads_sum_to_the_weight(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(_scenario(tmp_path)), "-o", str(out), "--no-progress"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    for name in metrics["outputs"]:
+        assert (out / name).is_file(), name
+    assert {"wheels.csv", "metrics.json", "scene.glb", "scene.png", "report.html",
+            "wheels_Q.png"} <= set(metrics["outputs"])
+    assert not list(tmp_path.glob(".out.*"))  # the temporary folder was renamed into place
+    assert len(metrics["wheels"]) == 8 and metrics["outer_side"] is None
+    assert metrics["code_version"]["exudyn"] and metrics["wall_s"] > 0
+    assert metrics["settings"]["creep_law"] == "shen_hedrick_elkins"
+    with (out / "wheels.csv").open() as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    assert header[:2] == ["time_s", "distance_m"]
+    for w in range(1, 5):
+        for col in (f"v1_ws{w}_left_Q_kN", f"v1_ws{w}_right_Y_kN", f"v1_ws{w}_y_mm",
+                    f"v1_ws{w}_yaw_mrad"):
+            assert col in header, col
+    assert data[0, 0] == pytest.approx(0.0, abs=1e-9)
+    # distance: the lead body's centre starts at start_m (placed upstream by V * settle_s)
+    # and moves at the held speed (16.67 m/s for 0.2 s)
+    assert data[0, 1] == pytest.approx(200.0, abs=0.05)
+    assert data[-1, 1] - data[0, 1] == pytest.approx(60 / 3.6 * 0.2, rel=1e-3)
+    q_total = data[:, [i for i, c in enumerate(header) if c.endswith("_Q_kN")]].sum(axis=1)
+    weight_kn = metrics["mass_t"] * G_MPS2
+    # Static balance: on level tangent track the rails carry the whole weight (100 t, the
+    # vehicle's mass; track masses are not in this rigid-track run). 0.1 %: what the settle
+    # leaves of the drop onto the springs is a bounce of a few hundredths of a millimetre
+    # (measured: the sum drifts by 0.15 kN over the run), i.e. inertia forces far below 1 kN.
+    assert np.all(np.abs(q_total - weight_kn) < 1e-3 * weight_kn)
+    assert "largest Y/Q" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("consist,driving,message", [
+    ('vehicle = "hxd2"', "", "is a locomotive; locomotives are not built in 3-D yet"),
+    ('vehicle = "c80"', '[[driving]]\nat_s = 1.0\nair_brake = "service"',
+     "[[driving]] #1: a 3-D run cannot brake yet"),
+    ('vehicle = "c80"\ncount = 9', "", "9 vehicles in 3-D"),
+])
+def test_3d_refusals_are_one_line_errors(tmp_path, capsys, consist, driving, message):
+    path = _scenario(tmp_path, consist=consist, driving=driving)
+    assert main(["run", str(path), "-o", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and "one_c80.toml" in err[0]
+    assert not (tmp_path / "o").exists()
