@@ -111,12 +111,13 @@ class MbsModel:
                        position_m: Sequence[float], rotation: np.ndarray | None = None,
                        velocity_mps: Sequence[float] = (0.0, 0.0, 0.0),
                        angular_velocity_radps: Sequence[float] = (0.0, 0.0, 0.0),
-                       graphics: list | None = None) -> BodyHandle:
+                       graphics: list | None = None, gravity: bool = True) -> BodyHandle:
         """Add a rigid body with a rotation-vector (Lie group) node; return its handle.
 
         ``inertia_kgm2`` is ``(Ixx, Iyy, Izz)`` about the centre of mass in body axes, or a
         full 3x3 tensor. ``rotation`` is the body-to-global rotation matrix (identity if None);
-        ``velocity_mps`` and ``angular_velocity_radps`` are global.
+        ``velocity_mps`` and ``angular_velocity_radps`` are global. ``gravity=False`` leaves
+        the body weightless (track masses, whose weight belongs to the track's reference state).
         """
         if name in self.bodies:
             raise InputError(f"3-D model: body name '{name}' is used twice")
@@ -137,7 +138,7 @@ class MbsModel:
             referenceRotationMatrix=rot,
             initialVelocity=[float(v) for v in velocity_mps],
             initialAngularVelocity=[float(v) for v in angular_velocity_radps],
-            gravity=[0.0, 0.0, -self.gravity_mps2],
+            gravity=[0.0, 0.0, -self.gravity_mps2 if gravity else 0.0],
             nodeType=exu.NodeType.RotationRotationVector,
             graphicsDataList=graphics or [])
         node = int(self._mbs.GetObject(obj)["nodeNumber"])
@@ -167,6 +168,42 @@ class MbsModel:
                       rotation: np.ndarray | None = None) -> int:
         """A rigid marker fixed to ground at a global point and frame (index, mbs/ only)."""
         return self._rigid_marker(self._ground, position_m, rotation)
+
+    def add_force(self, body: BodyHandle, force_n: Callable[[float], Sequence[float]], *,
+                  local_position_m: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """Apply the global force ``force_n(t_s)`` (N, 3 components) at a body point."""
+        marker = self._mbs.AddMarker(eii.MarkerBodyPosition(
+            bodyNumber=body._object, localPosition=[float(v) for v in local_position_m]))
+        self._assembled = False
+        self._mbs.AddLoad(eii.LoadForceVector(
+            markerNumber=marker, loadVector=[0.0, 0.0, 0.0], bodyFixed=False,
+            loadVectorUserFunction=lambda mbs, t, load: [float(v) for v in force_n(t)]))
+
+    def add_torque(self, body: BodyHandle, torque_nm: Callable[[float], Sequence[float]], *,
+                   body_fixed: bool = True) -> None:
+        """Apply the torque ``torque_nm(t_s)`` (N m, 3 components in body axes, or global
+        axes with ``body_fixed=False``) to a body."""
+        marker = self._rigid_marker(body._object, (0.0, 0.0, 0.0), None)
+        self._mbs.AddLoad(eii.LoadTorqueVector(
+            markerNumber=marker, loadVector=[0.0, 0.0, 0.0], bodyFixed=bool(body_fixed),
+            loadVectorUserFunction=lambda mbs, t, load: [float(v) for v in torque_nm(t)]))
+
+    def add_spring_to_ground(self, body: BodyHandle, *, stiffness: Sequence[float],
+                             damping: Sequence[float],
+                             local_rotation: np.ndarray | None = None) -> None:
+        """A 6-axis spring-damper between a body and ground at the body's current pose.
+
+        ``stiffness``/``damping`` are the diagonals (3 translations N/m, 3 Tait-Bryan angles
+        N m/rad) in the joint axes, which are the body axes turned by ``local_rotation``; keep
+        a free large rotation (wheel spin) on the joint's third axis.
+        """
+        rot = np.eye(3) if local_rotation is None else np.asarray(local_rotation, dtype=float)
+        position = self.position(body)
+        ground = self.ground_marker(position, self.rotation(body) @ rot)
+        marker = self._rigid_marker(body._object, (0.0, 0.0, 0.0), rot)
+        self._mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
+            markerNumbers=[ground, marker], stiffness=np.diag(stiffness).tolist(),
+            damping=np.diag(damping).tolist(), visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
 
     @property
     def mbs(self):

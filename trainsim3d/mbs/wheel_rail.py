@@ -1,0 +1,436 @@
+"""Wheel-rail contact element: one Exudyn connector per wheel, evaluated inside the implicit solve.
+
+Each wheel is an ``ObjectConnectorRigidBodySpringDamper`` between its rail marker (a ground
+anchor following the track, or the rail mass of :mod:`trainsim3d.mbs.rails`) and the wheelset
+centre, whose user function computes the whole contact force and moment of that wheel with a
+compiled (numba) kernel. Exudyn differentiates the connector numerically, so normal contact,
+flange contact and creep all sit inside the generalized-alpha Newton iteration.
+
+Kinematics (track frame ``t`` forward, ``l`` left, ``u`` up, right-handed; the connector's joint
+axes are ``(u, t, l)`` so that the spin axis is the joint's free ``z`` axis). From the relative
+displacement ``d``, Tait-Bryan angles ``(psi, phi, .)`` and velocities ``v, w`` of the wheelset
+centre relative to the rail marker, with the rail's irregularity ``(dl, du)`` at the wheel:
+
+* lateral shift and yaw in the contact package's convention: ``y = -(d_l - dl)``,
+  ``yaw = -psi``; height above the rail ``h = d_u - du``; roll ``phi`` (right side down);
+* table lookup (:mod:`trainsim3d.mbs.contact_table`, bilinear in ``y`` and yaw) of the rigid
+  axle height ``z_c0``, roll ``phi_0`` and, per patch ``k`` (tread, flange), gap ``g_k``,
+  radius ``r_k``, angle ``delta_k``, rail coordinate, lead ``x_k``, ``K_H``, unit semi-axes;
+* vertical approach ``dz_k = z_c0 - h - e_k (phi - phi_0)`` with ``e_k`` the lateral arm of the
+  patch, normal penetration ``p_k = (dz_k - g_k) cos(delta_k)``, normal force (Hertz with Hunt
+  & Crossley damping, :func:`trainsim3d.contact.hertz_normal_force`'s law)
+  ``N_k = K_H p_k^(3/2) (1 + chi dp_k/dt)``;
+* contact point ``r_k = (x_k, e_k, -r_k)`` from the centre, normal on the wheel
+  ``n_k = (0, -s sin delta_k, cos delta_k)`` (``s`` = +1 left, -1 right wheel: the normal leans
+  to the track centre on a flange), lateral tangent towards the field side
+  ``b_k = (0, s cos delta_k, sin delta_k)``;
+* creepages of the wheel relative to the rail from the slip velocity ``v_c = v + w x r_k`` at
+  the contact point: ``xi = v_c . t / V``, ``eta = v_c . b_k / V``, spin
+  ``phi_s = -s (w . n_k) / V`` (the convention of :func:`trainsim3d.contact.wheelset_rail_forces`:
+  ``+sin(delta) / r`` on both wheels of a centred wheelset), ``V = max(|v_t|, v_min)``;
+* creep forces ``(Fx, Fy, Mz)`` by the law chosen by name (the compiled laws of
+  :data:`trainsim3d.contact.FAST_LAWS`), semi-axes ``a = a_1 N^(1/3)``; friction per rail, one
+  value on the rail top (tread patch) and one on the gauge face (flange patch);
+* force on the wheel ``F = sum N_k n_k + Fx t + Fy b_k``, moment about the centre
+  ``sum r_k x F_k + Mz (-s n_k)``; the rail marker receives the opposite.
+
+Outputs per wheel: ``Q`` and ``Y`` are the components of ``F`` along ``u`` and ``l`` (the
+track frame at the wheel: rail force on the wheel, up and left positive).
+
+Measured choice of how contact forces get into Exudyn (12 wheelsets, 24 contacts; see
+``benchmarks/bench_mbs_contact.py``; figures in the table below are filled from its output).
+
+References
+----------
+Kalker, J. J. (1990). Three-dimensional elastic bodies in rolling contact. Kluwer, Table E.3.
+Shen, Z. Y., Hedrick, J. K. & Elkins, J. A. (1983). A comparison of alternative creep force
+models for rail vehicle dynamic analysis. Vehicle System Dynamics 12, 79-83.
+Hunt, K. H. & Crossley, F. R. E. (1975). Coefficient of restitution interpreted as damping in
+vibroimpact. J. Appl. Mech. 42, 440-445.
+Zhai, W. M., Wang, K. Y. & Cai, C. B. (2009). Fundamentals of vehicle-track coupled dynamics.
+Vehicle System Dynamics 47, 1349-1376 (wheel-rail normal and creep forces in a coupled
+vehicle-track model, rail velocities in the creepages).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from trainsim3d.contact import FAST_LAWS
+from trainsim3d.contact.fast import _LAW_CODES, _batch, _table_for  # the compiled creep path
+from trainsim3d.errors import InputError, unknown_name_error
+from trainsim3d.mbs.contact_table import N_COLUMNS, PATCH_COLUMNS, WheelRailTable
+from trainsim3d.mbs.system import MbsModel
+
+import exudyn as exu  # noqa: E402  (mbs/ only)
+import exudyn.itemInterface as eii  # noqa: E402
+
+JOINT_ROTATION = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+"""Marker axes ``(u, t, l)`` in body axes ``(t, l, u)``: joint ``x`` up, ``y`` forward,
+``z`` along the axle (the free spin axis of the Tait-Bryan relative rotation)."""
+
+
+@dataclass(frozen=True)
+class RailFriction:
+    """Friction coefficients of one rail: on its top (tread contact) and its gauge face."""
+
+    top: float
+    gauge_face: float
+
+    def __post_init__(self) -> None:
+        for key in ("top", "gauge_face"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not (isinstance(value, (int, float))
+                                               and 0.0 < value <= 1.0):
+                raise InputError(f"rail friction {key} = {value!r}; expected a number in (0, 1]")
+
+
+FRICTION_CONDITIONS = {
+    "dry": RailFriction(top=0.45, gauge_face=0.45),
+    "wet": RailFriction(top=0.25, gauge_face=0.25),
+    "lubricated_flange": RailFriction(top=0.45, gauge_face=0.10),
+}
+"""Named rail conditions. Dry 0.45 and wet 0.25 are the static friction coefficients of
+Chang et al. (heavy-haul train-track coupled dynamics, Vehicle System Dynamics, 2019, section
+4.1); 0.10 on a lubricated gauge face is a representative value (no source in the project)."""
+
+
+def rail_friction(value) -> RailFriction:
+    """A :class:`RailFriction` from a name of :data:`FRICTION_CONDITIONS`, a number (both
+    surfaces), a ``(top, gauge_face)`` pair or a :class:`RailFriction`."""
+    if isinstance(value, RailFriction):
+        return value
+    if isinstance(value, str):
+        if value not in FRICTION_CONDITIONS:
+            raise unknown_name_error("rail friction condition", value, FRICTION_CONDITIONS)
+        return FRICTION_CONDITIONS[value]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return RailFriction(top=float(value), gauge_face=float(value))
+    if isinstance(value, (tuple, list)) and len(value) == 2:
+        return RailFriction(top=float(value[0]), gauge_face=float(value[1]))
+    raise InputError(f"rail friction {value!r}; expected a condition name "
+                     f"({', '.join(FRICTION_CONDITIONS)}), a number or (top, gauge_face)")
+
+
+@dataclass(frozen=True)
+class WheelRailSettings:
+    """Contact settings of a run.
+
+    ``normal_damping_s_per_m`` is Hunt & Crossley's ``chi``: 5 s/m gives about 15 % of critical
+    damping to a wheel bouncing on its Hertz spring under 50 kN (``c = chi N`` against
+    ``2 sqrt(1.5 N / delta * m)``). ``min_rolling_speed_mps`` keeps creepages finite at standstill
+    (below it the creep law acts as a stiff viscous damper).
+    """
+
+    creep_law: str = "shen_hedrick_elkins"
+    friction_left: RailFriction | str | float = "dry"
+    friction_right: RailFriction | str | float = "dry"
+    normal_damping_s_per_m: float = 5.0
+    min_rolling_speed_mps: float = 0.5
+    kinetic_ratio: float | None = None
+    decay_s_per_m: float | None = None
+    polach_k_a: float = 1.0
+    polach_k_s: float = 1.0
+    fastsim_grid: int = 20
+
+    def __post_init__(self) -> None:
+        if self.creep_law not in FAST_LAWS:
+            raise unknown_name_error("creep law", self.creep_law, FAST_LAWS,
+                                     where="WheelRailSettings")
+        object.__setattr__(self, "friction_left", rail_friction(self.friction_left))
+        object.__setattr__(self, "friction_right", rail_friction(self.friction_right))
+        if not (self.normal_damping_s_per_m >= 0.0 and math.isfinite(self.normal_damping_s_per_m)):
+            raise InputError(f"WheelRailSettings: normal_damping_s_per_m = "
+                             f"{self.normal_damping_s_per_m!r}; expected >= 0 s/m")
+        if not (self.min_rolling_speed_mps > 0.0):
+            raise InputError(f"WheelRailSettings: min_rolling_speed_mps = "
+                             f"{self.min_rolling_speed_mps!r}; expected > 0 m/s")
+
+    def friction(self, side: str) -> RailFriction:
+        return self.friction_left if side == "left" else self.friction_right
+
+    def parameter_vector(self, side: str, table: WheelRailTable) -> np.ndarray:
+        """The kernel's parameter array for one wheel (see :func:`_wheel_kernel`)."""
+        law = self.creep_law
+        kin = self.kinetic_ratio if self.kinetic_ratio is not None else (
+            0.4 if law == "falling_friction" else 1.0)
+        decay = self.decay_s_per_m if self.decay_s_per_m is not None else (
+            0.6 if law == "falling_friction" else 0.0)
+        fr = self.friction(side)
+        return np.array([self.min_rolling_speed_mps, fr.top, fr.gauge_face,
+                         self.normal_damping_s_per_m, table.shear_modulus_pa, table.poisson,
+                         self.polach_k_a, self.polach_k_s, kin, decay, float(self.fastsim_grid),
+                         float(_LAW_CODES[law])])
+
+
+N_DIAG = 16
+DIAG_NAMES = ("Q_n", "Y_n", "Fx_n", "tread_N_n", "flange_N_n", "creep_x", "creep_y",
+              "spin_per_m", "creep_fx_n", "creep_fy_n", "contact_l_m", "contact_angle_rad",
+              "penetration_m", "y_rel_m", "yaw_rel_rad", "friction")
+"""Kernel diagnostics per wheel: force on the wheel in track axes (``Q`` up, ``Y`` left,
+``Fx`` forward), normal forces of the two patches, creepages/creep forces/position/angle of the
+patch carrying the larger normal force, lateral shift (left positive) and yaw relative to the
+rail, and the friction coefficient of that patch."""
+
+
+@numba.njit(cache=True)
+def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_sign,
+                  y_axis, yaw_axis, vals, irr, par, ktab, work, out6, diag):  # pragma: no cover
+    """Contact force/moment of one wheel (module docstring); writes ``out6`` (joint axes
+    ``(u, t, l)``, the values Exudyn applies with a minus sign to the wheelset) and ``diag``.
+
+    ``irr`` = rail lateral and vertical offset and their slopes along the track at the anchor;
+    ``par`` = (v_min, mu_top, mu_gauge, chi, G, nu, k_a, k_s, A, B, fastsim n, law code).
+    """
+    s = side_sign
+    dl = irr[0] + irr[2] * d_t
+    du = irr[1] + irr[3] * d_t
+    y_geo = -(d_l - dl)
+    yaw_geo = -yaw
+    h = d_u - du
+    # bilinear weights, clamped to the table
+    ny = y_axis.size
+    nw = yaw_axis.size
+    yc = min(max(y_geo, y_axis[0]), y_axis[ny - 1])
+    wc = min(max(yaw_geo, yaw_axis[0]), yaw_axis[nw - 1])
+    i = min(max(np.searchsorted(y_axis, yc, side="right") - 1, 0), ny - 2)
+    j = min(max(np.searchsorted(yaw_axis, wc, side="right") - 1, 0), nw - 2)
+    fy_ = (yc - y_axis[i]) / (y_axis[i + 1] - y_axis[i])
+    fw = (wc - yaw_axis[j]) / (yaw_axis[j + 1] - yaw_axis[j])
+    c00 = (1.0 - fy_) * (1.0 - fw)
+    c01 = fy_ * (1.0 - fw)
+    c10 = (1.0 - fy_) * fw
+    c11 = fy_ * fw
+    col = np.empty(vals.shape[0])
+    for k in range(vals.shape[0]):
+        col[k] = (c00 * vals[k, j, i] + c01 * vals[k, j, i + 1] + c10 * vals[k, j + 1, i]
+                  + c11 * vals[k, j + 1, i + 1])
+    roll0 = col[0]
+    zc0 = col[1]
+    speed = abs(v_t)
+    v_ref = max(speed, par[0])
+    chi = par[3]
+    npc = 8
+    n_arr = work[0]
+    xi_arr = work[1]
+    eta_arr = work[2]
+    phi_arr = work[3]
+    a_arr = work[4]
+    b_arr = work[5]
+    mu_arr = work[6]
+    sp_arr = work[7]
+    geo = np.empty((2, 9))  # per patch: rc_t, rc_l, rc_u, n_l, n_u, b_l, b_u, contact_l, angle
+    pen_max = 0.0
+    for k in range(2):
+        base = 2 + k * npc
+        gap = col[base]
+        radius = col[base + 1]
+        angle = col[base + 2]
+        rail_y = col[base + 3]
+        lead = col[base + 4]
+        k_h = col[base + 5]
+        a1 = col[base + 6]
+        b1 = col[base + 7]
+        contact_l = s * rail_y
+        arm = contact_l + y_geo
+        dz = zc0 - h - arm * (roll - roll0)
+        sd = math.sin(angle)
+        cd = math.cos(angle)
+        pen = (dz - gap) * cd
+        n_l = -s * sd
+        n_u = cd
+        b_l = s * cd
+        b_u = sd
+        rc_t = lead
+        rc_l = arm
+        rc_u = -radius
+        # slip velocity of the wheel at the contact point: v + w x r
+        vc_t = v_t + (w_l * rc_u - w_u * rc_l)
+        vc_l = v_l + (w_u * rc_t - w_t * rc_u)
+        vc_u = v_u + (w_t * rc_l - w_l * rc_t)
+        normal = 0.0
+        if pen > 0.0:
+            rate = (speed * (irr[2] * n_l + irr[3] * n_u)) - (vc_l * n_l + vc_u * n_u)
+            normal = k_h * pen ** 1.5 * (1.0 + chi * rate)
+            if normal < 0.0:
+                normal = 0.0
+            pen_max = max(pen_max, pen)
+        n_arr[k] = normal
+        xi_arr[k] = vc_t / v_ref
+        eta_arr[k] = (vc_l * b_l + vc_u * b_u) / v_ref
+        phi_arr[k] = -s * (w_l * n_l + w_u * n_u) / v_ref
+        scale = normal ** (1.0 / 3.0) if normal > 0.0 else 1.0
+        a_arr[k] = a1 * scale
+        b_arr[k] = b1 * scale
+        mu_arr[k] = par[1] if k == 0 else par[2]
+        sp_arr[k] = v_ref
+        geo[k, 0] = rc_t
+        geo[k, 1] = rc_l
+        geo[k, 2] = rc_u
+        geo[k, 3] = n_l
+        geo[k, 4] = n_u
+        geo[k, 5] = b_l
+        geo[k, 6] = b_u
+        geo[k, 7] = contact_l
+        geo[k, 8] = angle
+    n_grid = int(par[10])
+    creep = work[8:11]
+    _batch(int(par[11]), n_arr, xi_arr, eta_arr, phi_arr, a_arr, b_arr, mu_arr, sp_arr, par[4],
+           par[5], ktab, par[6], par[7], par[8], par[9], True, n_grid, n_grid, creep)
+    f_t = 0.0
+    f_l = 0.0
+    f_u = 0.0
+    m_t = 0.0
+    m_l = 0.0
+    m_u = 0.0
+    for k in range(2):
+        normal = n_arr[k]
+        if normal <= 0.0:
+            continue
+        fx = creep[0, k]
+        fy = creep[1, k]
+        mz = creep[2, k]
+        rc_t, rc_l, rc_u = geo[k, 0], geo[k, 1], geo[k, 2]
+        pt = fx
+        pl = normal * geo[k, 3] + fy * geo[k, 5]
+        pu = normal * geo[k, 4] + fy * geo[k, 6]
+        f_t += pt
+        f_l += pl
+        f_u += pu
+        m_t += rc_l * pu - rc_u * pl - s * mz * 0.0
+        m_l += rc_u * pt - rc_t * pu - s * mz * geo[k, 3]
+        m_u += rc_t * pl - rc_l * pt - s * mz * geo[k, 4]
+    out6[0] = -f_u
+    out6[1] = -f_t
+    out6[2] = -f_l
+    out6[3] = -m_u
+    out6[4] = -m_t
+    out6[5] = -m_l
+    dom = 0 if n_arr[0] >= n_arr[1] else 1
+    diag[0] = f_u
+    diag[1] = f_l
+    diag[2] = f_t
+    diag[3] = n_arr[0]
+    diag[4] = n_arr[1]
+    diag[5] = xi_arr[dom]
+    diag[6] = eta_arr[dom]
+    diag[7] = phi_arr[dom]
+    diag[8] = creep[0, dom] if n_arr[dom] > 0.0 else 0.0
+    diag[9] = creep[1, dom] if n_arr[dom] > 0.0 else 0.0
+    diag[10] = geo[dom, 7]
+    diag[11] = geo[dom, 8]
+    diag[12] = pen_max
+    diag[13] = -y_geo
+    diag[14] = yaw
+    diag[15] = mu_arr[dom]
+
+
+@dataclass(frozen=True)
+class WheelContactHandle:
+    """One wheel's contact element (Exudyn indices private)."""
+
+    side: str
+    _connector: int = field(repr=False)
+    _call: object = field(repr=False)
+
+
+@dataclass(frozen=True)
+class WheelRailHandle:
+    """The two contact elements of a wheelset and its output names ``v{V}_ws{W}_...``."""
+
+    prefix: str
+    left: WheelContactHandle
+    right: WheelContactHandle
+    _wheelset: object = field(repr=False)
+    _rails: object = field(repr=False)
+
+    def wheel_state(self, model: MbsModel, side: str) -> dict[str, float]:
+        """Contact diagnostics of one wheel at the current state (SI, :data:`DIAG_NAMES`)."""
+        wheel = self.left if side == "left" else self.right
+        diag = wheel._call(model.mbs, wheel._connector)
+        return dict(zip(DIAG_NAMES, (float(v) for v in diag)))
+
+    def sample(self, model: MbsModel) -> dict[str, float]:
+        """Outputs at the current state, keyed ``v{V}_ws{W}_{left|right}_{Q|Y}_kN`` etc."""
+        out: dict[str, float] = {}
+        for side in ("left", "right"):
+            st = self.wheel_state(model, side)
+            p = f"{self.prefix}_{side}"
+            out[f"{p}_Q_kN"] = st["Q_n"] * 1e-3
+            out[f"{p}_Y_kN"] = st["Y_n"] * 1e-3
+            out[f"{p}_Fx_kN"] = st["Fx_n"] * 1e-3
+            out[f"{p}_tread_N_kN"] = st["tread_N_n"] * 1e-3
+            out[f"{p}_flange_N_kN"] = st["flange_N_n"] * 1e-3
+            out[f"{p}_creep_x"] = st["creep_x"]
+            out[f"{p}_creep_y"] = st["creep_y"]
+            out[f"{p}_spin_per_m"] = st["spin_per_m"]
+            out[f"{p}_creep_fx_kN"] = st["creep_fx_n"] * 1e-3
+            out[f"{p}_creep_fy_kN"] = st["creep_fy_n"] * 1e-3
+            out[f"{p}_contact_y_mm"] = st["contact_l_m"] * 1e3
+            out[f"{p}_contact_angle_deg"] = math.degrees(st["contact_angle_rad"])
+        y_m, yaw_rad = self._rails.wheelset_relative_pose(model, self._wheelset)
+        out[f"{self.prefix}_y_mm"] = y_m * 1e3
+        out[f"{self.prefix}_yaw_mrad"] = yaw_rad * 1e3
+        return out
+
+
+def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
+                   settings: WheelRailSettings | None = None) -> WheelRailHandle:
+    """Add the two wheels' contact elements of *wheelset* on *rails* (see the module docstring).
+
+    ``rails`` is a :class:`trainsim3d.mbs.rails.Rails`; the wheelset is attached to it here
+    (its rail anchor, track masses and irregularity values are created).
+    """
+    settings = settings or WheelRailSettings()
+    seat = rails.attach(wheelset)
+    wheel_marker = model.body_marker(wheelset.body, (0.0, 0.0, 0.0), JOINT_ROTATION)
+    ktab = _table_for(float(table.poisson))
+    handles = {}
+    for side in ("left", "right"):
+        sign = 1.0 if side == "left" else -1.0
+        vals = table.values[side]
+        if vals.shape[0] != N_COLUMNS:
+            raise InputError("add_wheel_rail: the contact table has the wrong layout")
+        par = settings.parameter_vector(side, table)
+        irr = seat.irregularity(side)
+        work = np.zeros((11, 2))
+        out6 = np.zeros(6)
+        diag = np.zeros(N_DIAG)
+        y_axis, yaw_axis = table.y_m, table.yaw_rad
+
+        def force(mbs, t, index, d, rot, v, w, k, c, r0, r1, off, sign=sign, vals=vals,
+                  par=par, irr=irr, work=work, out6=out6, diag=diag):
+            _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1],
+                          w[2], sign, y_axis, yaw_axis, vals, irr, par, ktab, work, out6, diag)
+            return out6
+
+        def state(mbs, connector, sign=sign, vals=vals, par=par, irr=irr, work=work,
+                  diag=diag):
+            get = mbs.GetObjectOutput
+            ovt = exu.OutputVariableType
+            d = get(connector, ovt.DisplacementLocal)
+            rot = get(connector, ovt.Rotation)
+            v = get(connector, ovt.VelocityLocal)
+            w = get(connector, ovt.AngularVelocityLocal)
+            scratch = np.zeros(6)
+            _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1],
+                          w[2], sign, y_axis, yaw_axis, vals, irr, par, ktab, work, scratch,
+                          diag)
+            return diag.copy()
+
+        connector = model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
+            markerNumbers=[seat.rail_marker(side), wheel_marker],
+            springForceTorqueUserFunction=force, visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
+        handles[side] = WheelContactHandle(side=side, _connector=int(connector), _call=state)
+    return WheelRailHandle(prefix=f"v{wheelset.vehicle}_ws{wheelset.index}",
+                           left=handles["left"], right=handles["right"], _wheelset=wheelset,
+                           _rails=rails)
+
+
+def contact_columns() -> tuple[str, ...]:
+    """Names of the per-patch table columns the kernel reads (for documentation/tests)."""
+    return PATCH_COLUMNS
