@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from trainsim3d.errors import InputError, unknown_name_error
@@ -57,7 +58,7 @@ import exudyn as exu  # noqa: E402  (mbs/ only)
 import exudyn.itemInterface as eii  # noqa: E402
 
 SIDES = ("left", "right")
-STIFF_NPM = 1e9
+STIFF_NPM = 1e8
 """Stiffness of the links that hold track masses where the model has no degree of freedom."""
 STIFF_ROT_NMPRAD = 1e7
 """Rotational stiffness holding track masses to the track frame."""
@@ -67,6 +68,79 @@ FOLLOW_DAMPING_RATIO = 0.7
 JOINT_ROTATION = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 """Joint axes (up, forward, left) in track-frame body axes (forward, left, up)."""
 SLOPE_STEP_M = 0.025
+
+
+TRACK_SAMPLE_M = 0.5
+TRACK_CHUNK_M = 200.0
+
+
+@numba.njit(cache=True)
+def _track_at(s0, ds, pos, dpos, tan, lat, up, s, origin, frames):  # pragma: no cover
+    """Centre line and frame at route positions ``s`` from samples every ``ds`` from ``s0``.
+
+    Position: cubic Hermite through the samples and their derivatives (error of order
+    ``ds^4 |p''''|``, far below a micrometre for ``ds`` = 0.5 m on any curve the alignment
+    builds). Frame: linear interpolation of the sampled unit vectors, normalised (error of
+    order ``(ds kappa)^2 / 8``, 3e-7 on a 300 m curve).
+    """
+    n = pos.shape[0]
+    for k in range(s.size):
+        x = (s[k] - s0) / ds
+        i = min(max(int(math.floor(x)), 0), n - 2)
+        f = x - i
+        h00 = 2 * f ** 3 - 3 * f ** 2 + 1
+        h10 = f ** 3 - 2 * f ** 2 + f
+        h01 = -2 * f ** 3 + 3 * f ** 2
+        h11 = f ** 3 - f ** 2
+        for c in range(3):
+            origin[k, c] = (h00 * pos[i, c] + h10 * ds * dpos[i, c] + h01 * pos[i + 1, c]
+                            + h11 * ds * dpos[i + 1, c])
+        for col, arr in ((0, tan), (1, lat), (2, up)):
+            nx = (1 - f) * arr[i, 0] + f * arr[i + 1, 0]
+            ny = (1 - f) * arr[i, 1] + f * arr[i + 1, 1]
+            nz = (1 - f) * arr[i, 2] + f * arr[i + 1, 2]
+            norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+            frames[k, 0, col] = nx / norm
+            frames[k, 1, col] = ny / norm
+            frames[k, 2, col] = nz / norm
+
+
+class _TrackSamples:
+    """The alignment sampled every :data:`TRACK_SAMPLE_M` over the stretch the wheelsets use,
+    extended by :data:`TRACK_CHUNK_M` when one runs past its end (``Alignment`` itself costs
+    about 0.3 ms per call, too much once per step)."""
+
+    def __init__(self, alignment: Alignment) -> None:
+        self.alignment = alignment
+        self.lo = math.inf
+        self.hi = -math.inf
+
+    def cover(self, s_min: float, s_max: float) -> None:
+        if self.lo <= s_min and s_max <= self.hi:
+            return
+        lo = min(self.lo, s_min - TRACK_CHUNK_M)
+        hi = max(self.hi, s_max + TRACK_CHUNK_M)
+        lo = TRACK_SAMPLE_M * math.floor(lo / TRACK_SAMPLE_M)
+        grid = lo + TRACK_SAMPLE_M * np.arange(int(math.ceil((hi - lo) / TRACK_SAMPLE_M)) + 1)
+        start, end = float(self.alignment.start_m), float(self.alignment.end_m)
+        grid = grid[(grid >= start) & (grid <= end)]
+        if grid.size < 2:
+            raise InputError(f"rails: route position {s_min:.1f}-{s_max:.1f} m is outside the "
+                             f"alignment '{getattr(self.alignment, 'name', '')}'")
+        eps = 1e-3
+        inner = np.clip(grid, grid[0] + eps, grid[-1] - eps)
+        self.pos = np.ascontiguousarray(self.alignment.position(grid))
+        self.dpos = np.ascontiguousarray((self.alignment.position(inner + eps)
+                                          - self.alignment.position(inner - eps)) / (2 * eps))
+        t, l, u = self.alignment.frame(grid)
+        self.tan, self.lat, self.up = (np.ascontiguousarray(v) for v in (t, l, u))
+        self.s0 = float(grid[0])
+        self.lo, self.hi = float(grid[0]), float(grid[-1])
+
+    def at(self, s_m: np.ndarray, origin: np.ndarray, frames: np.ndarray) -> None:
+        self.cover(float(s_m.min()), float(s_m.max()))
+        _track_at(self.s0, TRACK_SAMPLE_M, self.pos, self.dpos, self.tan, self.lat, self.up,
+                  s_m, origin, frames)
 
 
 def _diag6(u=0.0, t=0.0, l=0.0, ru=0.0, rt=0.0, rl=0.0) -> list[list[float]]:
@@ -80,13 +154,16 @@ class WheelsetSeat:
     slot: int
     _rail_markers: dict = field(repr=False)
     _irregularity: dict = field(repr=False)
+    _contact_nodes: dict = field(repr=False)
     track_bodies: tuple[BodyHandle, ...] = ()
 
     def rail_marker(self, side: str) -> int:
         return self._rail_markers[side]
 
     def irregularity(self, side: str) -> np.ndarray:
-        """The live array ``(lateral, vertical, d lateral/ds, d vertical/ds)`` of a wheel's rail."""
+        """The live array of a wheel's rail: irregularity ``(lateral, vertical, d lateral/ds,
+        d vertical/ds)`` and the forward speed of its track mass (0 on rigid track), which the
+        contact element adds back: the rail's material does not move along the track."""
         return self._irregularity[side]
 
 
@@ -128,6 +205,7 @@ class Rails:
         self._s = np.zeros(0)
         self._origin = np.zeros((0, 3))
         self._frames = np.zeros((0, 3, 3))
+        self._samples = _TrackSamples(alignment)
         model.add_pre_step(self._update)
 
     # --- building ---
@@ -137,7 +215,7 @@ class Rails:
         s0 = float(wheelset.start_s_m)
         origin, rot = track_pose(self.alignment, s0)
         anchor = self.model.ground_marker(origin, rot @ JOINT_ROTATION)
-        markers, bodies = {}, []
+        markers, bodies, nodes = {}, [], {}
         speed = self.model.velocity(wheelset.body)
         for side in SIDES:
             if isinstance(self.support, RigidTrack):
@@ -148,9 +226,13 @@ class Rails:
                 markers[side] = self.model.body_marker(contact_body, (0.0, 0.0, 0.0),
                                                        JOINT_ROTATION)
                 bodies.extend([contact_body, *more])
-        irr = {side: np.zeros(4) for side in SIDES}
+                nodes[side] = contact_body._node
+        irr = {side: np.zeros(5) for side in SIDES}
+        if not isinstance(self.support, RigidTrack):
+            for side in SIDES:
+                irr[side][4] = float(speed @ rot[:, 0])
         seat = WheelsetSeat(slot=slot, _rail_markers=markers, _irregularity=irr,
-                            track_bodies=tuple(bodies))
+                            _contact_nodes=nodes, track_bodies=tuple(bodies))
         mbs = self.model.mbs
         node = wheelset.body._node
         self._wheelsets.append(wheelset)
@@ -264,9 +346,9 @@ class Rails:
         p = self._positions()
         tangent = self._frames[:, :, 0]
         self._s = self._s + np.einsum("ij,ij->i", p - self._origin, tangent)
-        t, l, u = (np.atleast_2d(v) for v in self.alignment.frame(self._s))
-        self._origin = np.atleast_2d(self.alignment.position(self._s))
-        self._frames = np.stack([t, l, u], axis=2)
+        self._origin = np.empty((self._s.size, 3))
+        self._frames = np.empty((self._s.size, 3, 3))
+        self._samples.at(self._s, self._origin, self._frames)
         mbs = self.model.mbs
         for k, marker in enumerate(self._anchors):
             ht = exu.HT(rotation=(self._frames[k] @ JOINT_ROTATION).tolist(),
@@ -274,6 +356,12 @@ class Rails:
             mbs.SetMarkerParameter(marker, "localHT", ht)
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
+        if not isinstance(self.support, RigidTrack):
+            qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
+            for k, seat in enumerate(self._seats):
+                for side, node in seat._contact_nodes.items():
+                    idx = mbs.GetNodeODE2Index(node)
+                    seat.irregularity(side)[4] = float(qt[idx:idx + 3] @ self._frames[k][:, 0])
 
     def _set_irregularity(self, s_m: np.ndarray, seats) -> None:
         if self.irregularity is None:
@@ -301,6 +389,18 @@ class Rails:
         rel = frame.T @ (model.position(wheelset.body) - self._origin[slot])
         axle = frame.T @ model.rotation(wheelset.body)[:, 1]
         return float(rel[1]), float(math.atan2(-axle[0], axle[1]))
+
+    def track_mass_deflection(self, model: MbsModel, wheelset, side: str
+                              ) -> tuple[float, float]:
+        """Lateral (left positive) and vertical (up positive) displacement of a wheel's
+        contact track mass from the track frame at its anchor (m); zeros on rigid track."""
+        slot = next(k for k, w in enumerate(self._wheelsets) if w is wheelset)
+        seat = self._seats[slot]
+        if isinstance(self.support, RigidTrack):
+            return 0.0, 0.0
+        body = next(b for b in seat.track_bodies if b._node == seat._contact_nodes[side])
+        rel = self._frames[slot].T @ (model.position(body) - self._origin[slot])
+        return float(rel[1]), float(rel[2])
 
     def route_position_m(self, wheelset) -> float:
         """Current route position of a wheelset's anchor (m)."""

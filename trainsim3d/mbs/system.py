@@ -47,13 +47,15 @@ class SolverSettings:
     """Time-integration settings of a 3-D run.
 
     ``step_s`` is fixed (no adaptive step): the 1-D coupling and the hooks rely on one call per
-    step. ``spectral_radius`` is generalized-alpha's numerical damping at infinite frequency.
+    step. ``newton_absolute_tolerance`` 1e-4 (Exudyn's scaled residual): with 1e-6 a wheelset
+    on Hertz contact and moving rail masses (links of 1e8 N/m) stalled at its residual floor
+    in a state at rest (measured); 1e-4 ran and gave the same wheel loads to 1e-6 relative. ``spectral_radius`` is generalized-alpha's numerical damping at infinite frequency.
     """
 
     step_s: float = 5e-4
     spectral_radius: float = 0.8
     newton_relative_tolerance: float = 1e-6
-    newton_absolute_tolerance: float = 1e-6
+    newton_absolute_tolerance: float = 1e-4
     newton_max_iterations: int = 25
     check_finite_every: int = 20
 

@@ -20,7 +20,10 @@ centre relative to the rail marker, with the rail's irregularity ``(dl, du)`` at
   patch, normal penetration ``p_k = (dz_k - g_k) cos(delta_k)``, normal force (Hertz with Hunt
   & Crossley damping, :func:`trainsim3d.contact.hertz_normal_force`'s law)
   ``N_k = K_H p_k^(3/2) (1 + chi dp_k/dt)``;
-* contact point ``r_k = (x_k, e_k, -r_k)`` from the centre, normal on the wheel
+* contact point ``r_k = (x_k, e_k, -r_k + e_k phi)`` from the centre (the roll term keeps
+  ``r_k`` normal to the axle: without it the spin ``Omega`` times the tilt ``phi`` of the axle
+  adds a false yaw rate ``Omega phi``, which doubled the yaw rate of a free wheelset against
+  Klingel's kinematics), normal on the wheel
   ``n_k = (0, -s sin delta_k, cos delta_k)`` (``s`` = +1 left, -1 right wheel: the normal leans
   to the track centre on a flange), lateral tangent towards the field side
   ``b_k = (0, s cos delta_k, sin delta_k)``;
@@ -116,6 +119,13 @@ def rail_friction(value) -> RailFriction:
                      f"({', '.join(FRICTION_CONDITIONS)}), a number or (top, gauge_face)")
 
 
+COUPLINGS = ("implicit", "explicit")
+"""How contact forces enter Exudyn: ``implicit`` evaluates the kernel in the connector at every
+Newton iteration (differentiated numerically by Exudyn); ``explicit`` evaluates it once per
+step from the state at the start of the step and holds the force over the step (one pre-step
+evaluation of all contacts; measured lag, see the module docstring)."""
+
+
 @dataclass(frozen=True)
 class WheelRailSettings:
     """Contact settings of a run.
@@ -136,8 +146,12 @@ class WheelRailSettings:
     polach_k_a: float = 1.0
     polach_k_s: float = 1.0
     fastsim_grid: int = 20
+    coupling: str = "implicit"
 
     def __post_init__(self) -> None:
+        if self.coupling not in COUPLINGS:
+            raise unknown_name_error("contact coupling", self.coupling, COUPLINGS,
+                                     where="WheelRailSettings")
         if self.creep_law not in FAST_LAWS:
             raise unknown_name_error("creep law", self.creep_law, FAST_LAWS,
                                      where="WheelRailSettings")
@@ -183,7 +197,8 @@ def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_s
     """Contact force/moment of one wheel (module docstring); writes ``out6`` (joint axes
     ``(u, t, l)``, the values Exudyn applies with a minus sign to the wheelset) and ``diag``.
 
-    ``irr`` = rail lateral and vertical offset and their slopes along the track at the anchor;
+    ``irr`` = rail lateral and vertical offset and their slopes along the track at the anchor,
+    and the forward speed of the rail's track mass;
     ``par`` = (v_min, mu_top, mu_gauge, chi, G, nu, k_a, k_s, A, B, fastsim n, law code).
     """
     s = side_sign
@@ -211,6 +226,7 @@ def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_s
                   + c11 * vals[k, j + 1, i + 1])
     roll0 = col[0]
     zc0 = col[1]
+    v_t = v_t + irr[4]  # relative to the rail's material, not to its moving track mass
     speed = abs(v_t)
     v_ref = max(speed, par[0])
     chi = par[3]
@@ -247,7 +263,7 @@ def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_s
         b_u = sd
         rc_t = lead
         rc_l = arm
-        rc_u = -radius
+        rc_u = -radius + arm * roll  # the rolled axle lifts the left contacts (arm > 0)
         # slip velocity of the wheel at the contact point: v + w x r
         vc_t = v_t + (w_l * rc_u - w_u * rc_l)
         vc_l = v_l + (w_u * rc_t - w_t * rc_u)
@@ -351,7 +367,7 @@ class WheelRailHandle:
     def wheel_state(self, model: MbsModel, side: str) -> dict[str, float]:
         """Contact diagnostics of one wheel at the current state (SI, :data:`DIAG_NAMES`)."""
         wheel = self.left if side == "left" else self.right
-        diag = wheel._call(model.mbs, wheel._connector)
+        diag, _ = wheel._call(model.mbs, wheel._connector)
         return dict(zip(DIAG_NAMES, (float(v) for v in diag)))
 
     def sample(self, model: MbsModel) -> dict[str, float]:
@@ -399,8 +415,12 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
         irr = seat.irregularity(side)
         work = np.zeros((11, 2))
         out6 = np.zeros(6)
+        held = np.zeros(6)
         diag = np.zeros(N_DIAG)
         y_axis, yaw_axis = table.y_m, table.yaw_rad
+
+        def held_force(mbs, t, index, d, rot, v, w, k, c, r0, r1, off, held=held):
+            return held
 
         def force(mbs, t, index, d, rot, v, w, k, c, r0, r1, off, sign=sign, vals=vals,
                   par=par, irr=irr, work=work, out6=out6, diag=diag):
@@ -409,7 +429,7 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
             return out6
 
         def state(mbs, connector, sign=sign, vals=vals, par=par, irr=irr, work=work,
-                  diag=diag):
+                  diag=diag, held=held):
             get = mbs.GetObjectOutput
             ovt = exu.OutputVariableType
             d = get(connector, ovt.DisplacementLocal)
@@ -420,12 +440,17 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
             _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1],
                           w[2], sign, y_axis, yaw_axis, vals, irr, par, ktab, work, scratch,
                           diag)
-            return diag.copy()
+            return diag.copy(), scratch
 
+        explicit = settings.coupling == "explicit"
         connector = model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
             markerNumbers=[seat.rail_marker(side), wheel_marker],
-            springForceTorqueUserFunction=force, visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
+            springForceTorqueUserFunction=held_force if explicit else force, visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
         handles[side] = WheelContactHandle(side=side, _connector=int(connector), _call=state)
+        if explicit:
+            def hold(_t_s, state=state, connector=int(connector), held=held):
+                held[:] = state(model.mbs, connector)[1]
+            model.add_pre_step(hold)
     return WheelRailHandle(prefix=f"v{wheelset.vehicle}_ws{wheelset.index}",
                            left=handles["left"], right=handles["right"], _wheelset=wheelset,
                            _rails=rails)

@@ -53,7 +53,7 @@ class WheelsetHandle:
 def add_wheelset(model: MbsModel, alignment: Alignment, *, vehicle: int, index: int, s_m: float,
                  mass_kg: float, roll_yaw_inertia_kgm2: float, spin_inertia_kgm2: float,
                  radius_m: float, contact_half_spacing_m: float, speed_mps: float = 0.0,
-                 lateral_m: float = 0.0) -> WheelsetHandle:
+                 lateral_m: float = 0.0, yaw_rad: float = 0.0) -> WheelsetHandle:
     """Add a wheelset body on the track at route position ``s_m``, rolling at ``speed_mps``.
 
     Parameters
@@ -72,6 +72,9 @@ def add_wheelset(model: MbsModel, alignment: Alignment, *, vehicle: int, index: 
         points (about 0.75 m on standard gauge).
     speed_mps
         Initial forward speed; the spin is set to roll without slip.
+    yaw_rad
+        Initial yaw relative to the track (about the track's up axis, nose to the left
+        positive); the velocity stays along the track tangent.
     """
     for key, value in (("mass_kg", mass_kg), ("roll_yaw_inertia_kgm2", roll_yaw_inertia_kgm2),
                        ("spin_inertia_kgm2", spin_inertia_kgm2), ("radius_m", radius_m),
@@ -79,7 +82,13 @@ def add_wheelset(model: MbsModel, alignment: Alignment, *, vehicle: int, index: 
         if not (value > 0.0 and math.isfinite(value)):
             raise InputError(f"wheelset v{vehicle}_ws{index}: {key} = {value!r}; expected > 0")
     position, rotation = track_pose(alignment, s_m, lateral_m=lateral_m, height_m=radius_m)
-    tangent, lateral = rotation[:, 0], rotation[:, 1]
+    if not (math.isfinite(yaw_rad) and abs(yaw_rad) <= 0.05):
+        raise InputError(f"wheelset v{vehicle}_ws{index}: yaw_rad = {yaw_rad!r}; expected "
+                         "within +-0.05 rad")
+    tangent = rotation[:, 0]
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    rotation = rotation @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    lateral = rotation[:, 1]
     body = model.add_rigid_body(
         f"v{vehicle}_ws{index}", mass_kg=mass_kg,
         inertia_kgm2=(roll_yaw_inertia_kgm2, spin_inertia_kgm2, roll_yaw_inertia_kgm2),

@@ -1,0 +1,138 @@
+"""Wheel-rail contact element on one wheelset against closed forms and force balances."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from trainsim3d.contact import contact_table, equivalent_conicity, hertz_ellipse
+from trainsim3d.errors import InputError
+from trainsim3d.mbs.rails import Rails
+from trainsim3d.mbs.system import MbsModel
+from trainsim3d.mbs.wheel_rail import WheelRailSettings, add_wheel_rail, rail_friction
+from trainsim3d.mbs.wheelset import add_wheelset
+from trainsim3d.track import load_route
+from trainsim3d.track.support import load_track_model, support_stiffness
+
+from .conftest import RADIUS_M, ROLL_YAW_INERTIA_KGM2, SPIN_INERTIA_KGM2, WHEELSET_MASS_KG
+
+G = 9.81
+
+
+def _wheelset_on_track(table, *, speed_mps, load_n, support="rigid", lateral_m=0.0,
+                       yaw_rad=0.0, settings=None, half_spacing_m=0.7465):
+    route = load_route("level_tangent_10km")
+    model = MbsModel()
+    ws = add_wheelset(model, route, vehicle=1, index=1, s_m=100.0, mass_kg=WHEELSET_MASS_KG,
+                      roll_yaw_inertia_kgm2=ROLL_YAW_INERTIA_KGM2,
+                      spin_inertia_kgm2=SPIN_INERTIA_KGM2, radius_m=RADIUS_M,
+                      contact_half_spacing_m=half_spacing_m, speed_mps=speed_mps,
+                      lateral_m=lateral_m, yaw_rad=yaw_rad)
+    rails = Rails(model, route, support=support)
+    handle = add_wheel_rail(model, ws, rails, table, settings=settings)
+    model.add_force(ws.body, lambda t: (0.0, 0.0, -load_n))
+    return model, ws, rails, handle
+
+
+def test_static_wheel_loads_sum_to_weight_and_penetration_is_hertz(coarse_table,
+                                                                   lm_chn60_geometry):
+    load = 100e3
+    model, ws, rails, handle = _wheelset_on_track(coarse_table, speed_mps=5.0, load_n=load)
+    model.solve(0.3)
+    out = handle.sample(model)
+    weight_kn = (load + WHEELSET_MASS_KG * G) * 1e-3
+    # 0.1 %: the brief's limit; after 0.3 s the 200 Hz wheel bounce (15 % damped) is gone
+    assert out["v1_ws1_left_Q_kN"] + out["v1_ws1_right_Q_kN"] == pytest.approx(weight_kn,
+                                                                               rel=1e-3)
+    # axle height against Hertz's approach for the patch's normal force: the axle sinks by
+    # approach / cos(delta) below the rigid contact height (independent: Johnson's closed form
+    # through hertz_ellipse, the rigid height from the contact search itself)
+    rigid = lm_chn60_geometry.solve(0.0)
+    point = rigid.left[0]
+    normal = handle.wheel_state(model, "left")["tread_N_n"]
+    _, _, approach = hertz_ellipse(point.curvature_x_per_m, point.curvature_y_per_m,
+                                   normal_force_n=normal)
+    sink = rigid.axle_height_m - model.position(ws.body)[2]
+    # 1 %: the spin creep force's vertical share (~0.2 % of Q) and the 0.5 mm table grid
+    assert sink == pytest.approx(float(approach) / math.cos(point.contact_angle_rad), rel=1e-2)
+
+
+def test_braking_torque_balanced_by_creep_then_saturates_at_mu_q(coarse_table,
+                                                                 lm_chn60_geometry):
+    load = 100e3
+    radius = lm_chn60_geometry.solve(0.0).left[0].rolling_radius_m
+    torque = 4000.0  # N m: 9.5 kN of creep force, 20 % of mu Q: linear-ish range
+    model, ws, rails, handle = _wheelset_on_track(coarse_table, speed_mps=10.0, load_n=load)
+    # the propulsive force T / r keeps the speed, so steady state needs Fx r = T exactly
+    model.add_force(ws.body, lambda t: (torque / radius, 0.0, 0.0))
+    model.add_torque(ws.body, lambda t: (0.0, -torque, 0.0))
+    model.solve(0.6)
+    out = handle.sample(model)
+    fx = (out["v1_ws1_left_Fx_kN"] + out["v1_ws1_right_Fx_kN"]) * 1e3
+    # 1 %: steady state of the spin (time constant I / (C r^2 / V) of a few ms) is reached;
+    # the remainder is the rolling-radius change with the 0.1 mm lateral drift
+    assert -fx == pytest.approx(torque / radius, rel=1e-2)
+    assert out["v1_ws1_left_creep_x"] > 0.0  # the braked wheel turns slower: positive creep
+
+    mu = rail_friction("dry").top
+    big = 1.5 * mu * 2.0 * (load + WHEELSET_MASS_KG * G) / 2.0 * radius
+    model, ws, rails, handle = _wheelset_on_track(coarse_table, speed_mps=10.0, load_n=load)
+    model.add_force(ws.body, lambda t: (mu * (load + WHEELSET_MASS_KG * G), 0.0, 0.0))
+    model.add_torque(ws.body, lambda t: (0.0, -big, 0.0))
+    model.solve(0.4)
+    left = handle.wheel_state(model, "left")
+    # Shen-Hedrick-Elkins saturates at mu N exactly once u >= 3; 1 % for the lateral share of
+    # the resultant (spin creepage) and the normal force's small variation
+    assert -left["creep_fx_n"] == pytest.approx(mu * left["tread_N_n"], rel=1e-2)
+
+
+def test_free_wheelset_oscillates_at_klingel_wavelength(coarse_table, lm_chn60_geometry):
+    amplitude = 3e-3
+    speed = 5.0
+    model, ws, rails, handle = _wheelset_on_track(coarse_table, speed_mps=speed, load_n=100e3,
+                                                  lateral_m=amplitude)
+    ys, ss = [], []
+    model.add_sampler(0.01, lambda t: (ys.append(rails.wheelset_relative_pose(model, ws)[0]),
+                                       ss.append(rails.route_position_m(ws))))
+    model.solve(7.0)
+    y = np.array(ys)
+    s = np.array(ss)
+    up = np.flatnonzero((y[:-1] < 0.0) & (y[1:] >= 0.0))
+    assert up.size >= 2, "no full lateral cycle"
+    s_cross = s[up] - y[up] * (s[up + 1] - s[up]) / (y[up + 1] - y[up])
+    wavelength = float(np.mean(np.diff(s_cross)))
+    table = contact_table(lm_chn60_geometry, np.linspace(-0.006, 0.006, 121))
+    conicity = float(equivalent_conicity(table.y_m, table.rolling_radius_difference_m,
+                                         amplitude))
+    half = 0.5 * (table.rail_y_left_m[60] + table.rail_y_right_m[60])
+    klingel = 2.0 * math.pi * math.sqrt(RADIUS_M * half / conicity)
+    # 5 %: the brief's bound; the free wheelset's inertia and creep shift the kinematic
+    # wavelength by (V / V_crit)^2-order terms, small at 5 m/s
+    assert wavelength == pytest.approx(klingel, rel=0.05)
+
+
+@pytest.mark.parametrize("support", ["moving_rail_mass", "zhai_ballasted"])
+def test_track_mass_static_deflection_is_series_stiffness(coarse_table, support):
+    load = 100e3
+    model, ws, rails, handle = _wheelset_on_track(coarse_table, speed_mps=10.0, load_n=load,
+                                                  support=support)
+    model.solve(0.5)
+    q = handle.sample(model)["v1_ws1_left_Q_kN"] * 1e3
+    track = load_track_model(support)
+    k = (track.vertical_stiffness_npm if support == "moving_rail_mass"
+         else support_stiffness(track, "vertical"))
+    _, vertical = rails.track_mass_deflection(model, ws, "left")
+    # 1 %: the vehicle-track bounce (35-150 Hz, 15-30 % damped) has decayed after 0.5 s; the
+    # vertical share of the creep forces on the rail is below 0.2 % of Q
+    assert -vertical == pytest.approx(q / k, rel=1e-2)
+
+
+def test_bad_settings_are_rejected():
+    with pytest.raises(InputError, match="creep law"):
+        WheelRailSettings(creep_law="kalkerr")
+    with pytest.raises(InputError, match="rail friction"):
+        rail_friction("icy")
+    with pytest.raises(InputError, match="gauge_face"):
+        rail_friction((0.4, 1.5))
