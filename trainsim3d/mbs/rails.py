@@ -54,8 +54,7 @@ from trainsim3d.mbs.system import BodyHandle, MbsModel
 from trainsim3d.track import Alignment, TRACK_MODELS, TrackIrregularity, load_track_model
 from trainsim3d.track.support import MovingRailMass, RigidTrack, ZhaiBallastedTrack
 
-import exudyn as exu  # noqa: E402  (mbs/ only)
-import exudyn.itemInterface as eii  # noqa: E402
+import exudyn.itemInterface as eii  # noqa: E402  (mbs/ only)
 
 SIDES = ("left", "right")
 STIFF_NPM = 1e8
@@ -206,6 +205,9 @@ class Rails:
         self._origin = np.zeros((0, 3))
         self._frames = np.zeros((0, 3, 3))
         self._samples = _TrackSamples(alignment)
+        self._ht = np.zeros((0, 4, 4))
+        self._index: np.ndarray | None = None
+        self._ref_array = np.zeros((0, 3))
         model.add_pre_step(self._update)
 
     # --- building ---
@@ -334,11 +336,10 @@ class Rails:
     def _positions(self) -> np.ndarray:
         mbs = self.model.mbs
         q = np.asarray(mbs.systemData.GetODE2Coordinates())
-        out = np.empty((len(self._nodes), 3))
-        for k, node in enumerate(self._nodes):
-            idx = mbs.GetNodeODE2Index(node)
-            out[k] = self._refs[k] + q[idx:idx + 3]
-        return out
+        if self._index is None or self._index.shape[0] != len(self._nodes):
+            self._index = np.array([mbs.GetNodeODE2Index(n) + np.arange(3) for n in self._nodes])
+            self._ref_array = np.array(self._refs)
+        return self._ref_array + q[self._index]
 
     def _update(self, _t_s: float) -> None:
         if not self._nodes:
@@ -350,10 +351,13 @@ class Rails:
         self._frames = np.empty((self._s.size, 3, 3))
         self._samples.at(self._s, self._origin, self._frames)
         mbs = self.model.mbs
+        ht = self._ht
+        if ht.shape[0] != self._s.size:
+            ht = self._ht = np.tile(np.eye(4), (self._s.size, 1, 1))
+        ht[:, :3, :3] = self._frames @ JOINT_ROTATION
+        ht[:, :3, 3] = self._origin
         for k, marker in enumerate(self._anchors):
-            ht = exu.HT(rotation=(self._frames[k] @ JOINT_ROTATION).tolist(),
-                        translation=self._origin[k].tolist())
-            mbs.SetMarkerParameter(marker, "localHT", ht)
+            mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
         if not isinstance(self.support, RigidTrack):

@@ -57,6 +57,7 @@ class SolverSettings:
     newton_relative_tolerance: float = 1e-6
     newton_absolute_tolerance: float = 1e-4
     newton_max_iterations: int = 25
+    connector_jacobian_numerical: bool = False
     check_finite_every: int = 20
 
     def __post_init__(self) -> None:
@@ -106,6 +107,7 @@ class MbsModel:
         self._last_step_start = -math.inf
         self._steps_done = 0
         self._failure: str | None = None
+        self._stop_reason: str | None = None
         self._assembled = False
 
     # --- building -------------------------------------------------------------------------
@@ -222,6 +224,16 @@ class MbsModel:
             raise InputError(f"3-D output interval {interval_s!r} s; expected > 0")
         self._samplers.append((float(interval_s), sampler))
 
+    def request_stop(self, reason: str) -> None:
+        """End the running solve after the current step without an error (an event reached:
+        a flange climbed, a target speed met); :attr:`stop_reason` keeps *reason*."""
+        self._stop_reason = str(reason)
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why the last solve ended early (``None`` if it ran to its end time)."""
+        return self._stop_reason
+
     def assemble(self) -> None:
         """Make the system consistent (done by :meth:`solve` and the state accessors)."""
         if not self._assembled:
@@ -272,6 +284,7 @@ class MbsModel:
         ti.newton.relativeTolerance = s.newton_relative_tolerance
         ti.newton.absoluteTolerance = s.newton_absolute_tolerance
         ti.newton.maxIterations = s.newton_max_iterations
+        ti.newton.numericalDifferentiation.forODE2Connectors = s.connector_jacobian_numerical
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ss.parallel.numberOfThreads = 1
         ss.solution.file.write = False
@@ -313,7 +326,7 @@ class MbsModel:
         except SolverError as exc:
             self._failure = str(exc)
             return False
-        return True
+        return self._stop_reason is None
 
     def solve(self, end_time_s: float) -> None:
         """Integrate from t = 0 to *end_time_s* with the fixed-step generalized-alpha solver.
@@ -333,8 +346,11 @@ class MbsModel:
                                         solverType=exu.DynamicSolverType.GeneralizedAlpha)
         except (RuntimeError, ValueError) as exc:
             ok = False
-            self._failure = self._failure or f"the solver stopped: {str(exc).splitlines()[0]}"
+            if self._stop_reason is None:
+                self._failure = self._failure or f"the solver stopped: {str(exc).splitlines()[0]}"
         t_now = float(self._mbs.systemData.GetTime())
+        if self._stop_reason is not None and self._failure is None:
+            return
         if self._failure is None and not ok:
             self._failure = "Newton iterations did not converge"
         if self._failure is None:

@@ -52,7 +52,7 @@ Hunt, K. H. & Crossley, F. R. E. (1975). Coefficient of restitution interpreted 
 vibroimpact. J. Appl. Mech. 42, 440-445.
 Zhai, W. M., Wang, K. Y. & Cai, C. B. (2009). Fundamentals of vehicle-track coupled dynamics.
 Vehicle System Dynamics 47, 1349-1376 (wheel-rail normal and creep forces in a coupled
-vehicle-track model, rail velocities in the creepages).
+vehicle-track model, rail velocities in the creepages) [recalled, not checked page by page].
 """
 
 from __future__ import annotations
@@ -98,8 +98,9 @@ FRICTION_CONDITIONS = {
     "lubricated_flange": RailFriction(top=0.45, gauge_face=0.10),
 }
 """Named rail conditions. Dry 0.45 and wet 0.25 are the static friction coefficients of
-Chang et al. (heavy-haul train-track coupled dynamics, Vehicle System Dynamics, 2019, section
-4.1); 0.10 on a lubricated gauge face is a representative value (no source in the project)."""
+"Establishment and verification of three-dimensional dynamic model for heavy-haul train-track
+coupled system", Vehicle System Dynamics 54(11), 1511-1537, 2016, section 4.1 (after its
+eq. 2); 0.10 on a lubricated gauge face is a representative value (no source in the project)."""
 
 
 def rail_friction(value) -> RailFriction:
