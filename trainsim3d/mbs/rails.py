@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from trainsim3d.errors import InputError, unknown_name_error
+from trainsim3d.errors import InputError, SolverError, unknown_name_error
 from trainsim3d.mbs.placement import track_pose
 from trainsim3d.mbs.system import BodyHandle, MbsModel
 from trainsim3d.track import Alignment, TRACK_MODELS, TrackIrregularity, load_track_model
@@ -207,6 +207,7 @@ class Rails:
         self._samples = _TrackSamples(alignment)
         self._ht = np.zeros((0, 4, 4))
         self._index: np.ndarray | None = None
+        self._limits = np.zeros((0, 2))
         self._ref_array = np.zeros((0, 3))
         model.add_pre_step(self._update)
 
@@ -245,8 +246,16 @@ class Rails:
         self._s = np.append(self._s, s0)
         self._origin = np.vstack([self._origin, origin[None]])
         self._frames = np.concatenate([self._frames, rot[None]])
+        self._limits = np.vstack([self._limits, [[-np.inf, np.inf]]])
         self._set_irregularity(np.array([s0]), [seat])
         return seat
+
+    def set_lateral_limits(self, wheelset, low_m: float, high_m: float) -> None:
+        """Stop the run with a :class:`SolverError` when the wheelset's lateral shift relative
+        to the track (left positive) leaves ``[low_m, high_m]`` (a contact table's range: past
+        it the flange has climbed over, the wheelset derails)."""
+        slot = next(k for k, w in enumerate(self._wheelsets) if w is wheelset)
+        self._limits[slot] = (float(low_m), float(high_m))
 
     def _body(self, name, mass_kg, origin, rot, speed):
         inertia = mass_kg * 0.01  # radius of gyration 0.1 m: rotations are held anyway
@@ -345,8 +354,16 @@ class Rails:
         if not self._nodes:
             return
         p = self._positions()
-        tangent = self._frames[:, :, 0]
-        self._s = self._s + np.einsum("ij,ij->i", p - self._origin, tangent)
+        rel = np.einsum("kji,kj->ki", self._frames, p - self._origin)
+        lateral = rel[:, 1]
+        out = (lateral < self._limits[:, 0]) | (lateral > self._limits[:, 1])
+        if out.any():
+            k = int(np.flatnonzero(out)[0])
+            name = self._wheelsets[k].body.name
+            raise SolverError(f"wheelset '{name}' left the contact table at a lateral shift of "
+                              f"{lateral[k] * 1e3:.1f} mm (range {self._limits[k, 0] * 1e3:.1f} "
+                              f"to {self._limits[k, 1] * 1e3:.1f} mm): flange climbed, derailed")
+        self._s = self._s + rel[:, 0]
         self._origin = np.empty((self._s.size, 3))
         self._frames = np.empty((self._s.size, 3, 3))
         self._samples.at(self._s, self._origin, self._frames)

@@ -452,6 +452,9 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
             def hold(_t_s, state=state, connector=int(connector), held=held):
                 held[:] = state(model.mbs, connector)[1]
             model.add_pre_step(hold)
+    # the table's lateral axis is the contact package's (to the right); margin of one step
+    step = float(table.y_m[1] - table.y_m[0])
+    rails.set_lateral_limits(wheelset, -float(table.y_m[-1]) + step, -float(table.y_m[0]) - step)
     return WheelRailHandle(prefix=f"v{wheelset.vehicle}_ws{wheelset.index}",
                            left=handles["left"], right=handles["right"], _wheelset=wheelset,
                            _rails=rails)

@@ -136,3 +136,42 @@ def test_bad_settings_are_rejected():
         rail_friction("icy")
     with pytest.raises(InputError, match="gauge_face"):
         rail_friction((0.4, 1.5))
+
+
+def test_different_left_and_right_wheels_carry_the_weight():
+    from trainsim3d.contact import ContactGeometry, WheelsetTrack
+    from trainsim3d.mbs.contact_table import build_wheel_rail_table
+
+    setup = WheelsetTrack(nominal_radius_m=RADIUS_M, rail_inclination_rad=math.atan(1 / 40))
+    geometry = ContactGeometry("LM", "CHN60", setup, multi_point_gap_m=5e-3,
+                               wheel_left="AAR1B", rail_left="136RE")
+    table = build_wheel_rail_table(geometry, y_step_m=5e-4, y_max_m=0.012,
+                                   yaw_rad=(-0.02, 0.0, 0.02))
+    settings = WheelRailSettings(friction_left="wet", friction_right="lubricated_flange",
+                                 creep_law="polach")
+    model, ws, rails, handle = _wheelset_on_track(table, speed_mps=5.0, load_n=100e3,
+                                                  settings=settings)
+    model.solve(0.4)
+    out = handle.sample(model)
+    weight_kn = (100e3 + WHEELSET_MASS_KG * G) * 1e-3
+    # 0.1 %: vertical force balance at rest, whatever the two wheels' shapes
+    assert out["v1_ws1_left_Q_kN"] + out["v1_ws1_right_Q_kN"] == pytest.approx(weight_kn,
+                                                                               rel=1e-3)
+    # lateral balance: the two wheels' Y cancel (no lateral load), within 1 % of one Y
+    assert abs(out["v1_ws1_left_Y_kN"] + out["v1_ws1_right_Y_kN"]) < \
+        0.01 * abs(out["v1_ws1_left_Y_kN"]) + 1e-3
+    assert handle.wheel_state(model, "left")["friction"] == rail_friction("wet").top
+
+
+def test_wheelset_pushed_over_the_flange_stops_with_a_named_error(coarse_table):
+    from trainsim3d.errors import SolverError
+    from trainsim3d.mbs.wheel_rail import JOINT_ROTATION
+
+    model, ws, rails, handle = _wheelset_on_track(coarse_table, speed_mps=5.0, load_n=50e3,
+                                                  yaw_rad=0.02, lateral_m=5e-3)
+    lateral = load_route("level_tangent_10km").frame(100.0)[1]
+    model.add_force(ws.body, lambda t: tuple(400e3 * min(t, 0.5) * lateral))
+    model.add_spring_to_ground(ws.body, stiffness=(0, 0, 0, 1e8, 0, 0),
+                               damping=(0, 0, 0, 1e5, 0, 0), local_rotation=JOINT_ROTATION)
+    with pytest.raises(SolverError, match="v1_ws1' left the contact table"):
+        model.solve(1.5)
