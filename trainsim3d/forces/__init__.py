@@ -4,4 +4,5 @@
 - :mod:`.resistance`: running (Davis, TB/T 1407), grade and curve resistance
 - :mod:`.traction`: traction and dynamic brake curves, adhesion limit
 - :mod:`.brakes`: brake-signal propagation, cylinder filling, brake-block force and friction
+- :mod:`.suspension`: three-piece bogie: friction wedge, centre plate, side bearings
 """

@@ -1,0 +1,182 @@
+"""Force laws of the three-piece freight bogie's suspension (pure functions, no Exudyn).
+
+The 3-D wagon builders (:mod:`trainsim3d.mbs.bogie`) evaluate these laws inside their
+connectors; they live here so that they can be tested against hand calculations on their own.
+
+Friction wedge (variable-friction snubber)
+    A massless wedge sits between the bolster's sloped pocket face (angle ``theta`` from the
+    vertical) and the side frame's vertical column face. Its control spring pushes it up with
+    ``F_s``. With limiting friction on both faces (``mu_c`` on the column, ``mu_s`` on the slope,
+    each opposing the slip on its face), the two force balances of the wedge give the column
+    normal force in closed form::
+
+        loading   (bolster moving down):  N = F_s (1 - mu_s tan t) / (tan t + mu_s - mu_c (1 - mu_s tan t))
+        unloading (bolster moving up):    N = F_s (1 + mu_s tan t) / (tan t - mu_s + mu_c (1 + mu_s tan t))
+
+    (derivation: column force ``(N, +-mu_c N)``, slope force ``N_s`` along the slope normal
+    ``(-cos t, -sin t)`` plus ``+-mu_s N_s`` along the slope; horizontal and vertical sums zero).
+    The friction on the column is ``F_f = mu_c N``; the bolster carries ``F_s + F_f`` on loading
+    and ``F_s - F_f`` on unloading. Because the control spring is compressed with the load
+    springs, ``F_s`` and so the damping rise with the load, which is the point of the design.
+    With ``mu_s = 0`` this is the common textbook form ``N = F_s / (tan t -+ mu_c)``.
+
+Regularised Coulomb friction
+    ``f = -F_max v / sqrt(v^2 + v_eps^2)``: odd, smooth, within ``v_eps`` of the sliding value
+    for ``|v| >> v_eps`` and a steep viscous branch (slope ``F_max / v_eps``) through stick, so an
+    implicit integrator needs no event handling. Energy per cycle of a sinusoidal slip of
+    amplitude ``A`` tends to the Coulomb value ``4 F_max A`` as ``v_eps / (A omega) -> 0``.
+
+Centre plate
+    Flat disc of radius ``R`` under uniform pressure carrying ``F_v``: the friction moment
+    against relative yaw is ``M = (2/3) mu F_v R`` (integral of ``mu p r dA`` with
+    ``p = F_v / (pi R^2)``). The plate transmits a rocking (roll or pitch) moment only up to
+    ``F_v R``: beyond it the body tips onto the rim (the rocking stop), so the elastic tilt
+    moment ``k phi`` is clipped at ``+- F_v R``. Horizontally the bowl has a radial clearance
+    ``c``: no force while the radial offset ``r <= c``, ``k_r (r - c)`` beyond it.
+
+Constant-contact side bearing
+    A preloaded elastic element: ``F = max(0, P_0 + k delta)`` with ``delta`` the compression
+    from the installed height (the bearing lifts off at ``delta = -P_0 / k``). Its friction
+    opposes the sliding of the body over the bearing; with bearings at ``+- y_sb`` the yaw
+    moment against the bogie's yaw rate is ``-mu (F_left + F_right) y_sb sign(omega)``.
+
+References
+----------
+Liu P., Wang K., Zhai W. et al., Establishment and verification of three-dimensional dynamic
+model for heavy-haul train-track coupled system, Vehicle System Dynamics 54(11), 2016,
+section 4 (three-piece bogie: side frames, bolster, wedges, side bearings).
+Curving performance of heavy haul trains under braking conditions (C80 wagons on ZK6 three-piece
+bogies in SIMPACK), section 3 (rubber pads, coil springs, friction wedges, side bearings).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trainsim3d.errors import InputError
+
+
+def regularised_coulomb_force_n(slip_velocity_mps, *, force_limit_n,
+                                regularisation_speed_mps: float):
+    """Friction force opposing slip: ``-F_max v / sqrt(v^2 + v_eps^2)`` (N).
+
+    Works on scalars and arrays; ``force_limit_n`` >= 0 is the Coulomb value ``mu N``.
+    """
+    v = np.asarray(slip_velocity_mps, dtype=float)
+    out = -np.asarray(force_limit_n, dtype=float) * v / np.sqrt(v * v
+                                                                 + regularisation_speed_mps ** 2)
+    return float(out) if out.ndim == 0 else out
+
+
+def wedge_column_normal_force_n(control_force_n, *, wedge_angle_rad: float,
+                                column_friction: float, slope_friction: float,
+                                loading: bool) -> float:
+    """Normal force of the side-frame column on one wedge, closed form (see module docstring).
+
+    ``control_force_n`` is the control spring's force ``F_s`` (>= 0), ``wedge_angle_rad`` the
+    slope angle from the vertical, ``loading`` True while the bolster moves down relative to the
+    side frame. Raises :class:`InputError` for a self-locking geometry (denominator <= 0).
+    """
+    tan_t = math.tan(wedge_angle_rad)
+    mu_c, mu_s = column_friction, slope_friction
+    if loading:
+        num = 1.0 - mu_s * tan_t
+        den = tan_t + mu_s - mu_c * num
+    else:
+        num = 1.0 + mu_s * tan_t
+        den = tan_t - mu_s + mu_c * num
+    if num <= 0.0 or den <= 0.0:
+        raise InputError(f"friction wedge: angle {math.degrees(wedge_angle_rad):.1f} deg with "
+                         f"column friction {mu_c} and slope friction {mu_s} self-locks "
+                         "(the wedge force balance has no positive solution)")
+    return control_force_n * num / den
+
+
+def check_wedge_geometry(*, wedge_angle_rad: float, column_friction: float,
+                         slope_friction: float, where: str) -> None:
+    """Raise a one-line :class:`InputError` naming *where* when the wedge would self-lock."""
+    for loading in (True, False):
+        try:
+            wedge_column_normal_force_n(1.0, wedge_angle_rad=wedge_angle_rad,
+                                        column_friction=column_friction,
+                                        slope_friction=slope_friction, loading=loading)
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+
+
+def wedge_friction_force_n(relative_velocity_mps, control_force_n, *, wedge_angle_rad: float,
+                           column_friction: float, slope_friction: float,
+                           regularisation_speed_mps: float) -> float:
+    """Vertical friction force of one wedge on the bolster (N, positive up).
+
+    ``relative_velocity_mps`` is the bolster's vertical velocity relative to the side frame
+    (negative: loading). The column normal force is taken from the loading or the unloading
+    balance by the sign of the velocity, and the force is the regularised Coulomb law with
+    ``F_max = mu_c N``: it opposes the bolster's motion, is continuous through zero (the
+    regularisation is zero there) and proportional to the control-spring force.
+    """
+    v = float(relative_velocity_mps)
+    normal = wedge_column_normal_force_n(max(float(control_force_n), 0.0),
+                                         wedge_angle_rad=wedge_angle_rad,
+                                         column_friction=column_friction,
+                                         slope_friction=slope_friction, loading=v < 0.0)
+    return regularised_coulomb_force_n(v, force_limit_n=column_friction * normal,
+                                       regularisation_speed_mps=regularisation_speed_mps)
+
+
+def centre_plate_friction_moment_nm(relative_yaw_rate_radps, *, vertical_force_n,
+                                    radius_m: float, friction: float,
+                                    regularisation_radps: float) -> float:
+    """Friction moment of the centre plate against relative yaw (N m), ``-(2/3) mu F_v R s``.
+
+    ``s = omega / sqrt(omega^2 + omega_eps^2)``; ``vertical_force_n`` < 0 (lift-off) gives 0.
+    """
+    limit = (2.0 / 3.0) * friction * max(float(vertical_force_n), 0.0) * radius_m
+    return regularised_coulomb_force_n(relative_yaw_rate_radps, force_limit_n=limit,
+                                       regularisation_speed_mps=regularisation_radps)
+
+
+def centre_plate_rocking_moment_nm(tilt_rad, *, vertical_force_n, radius_m: float,
+                                   tilt_stiffness_nm_per_rad: float) -> float:
+    """Restoring moment of the centre plate against relative roll or pitch (N m).
+
+    ``-k phi`` clipped at ``+- F_v R``: beyond it the body rocks on the plate's rim.
+    """
+    limit = max(float(vertical_force_n), 0.0) * radius_m
+    return -min(max(tilt_stiffness_nm_per_rad * float(tilt_rad), -limit), limit)
+
+
+def centre_plate_clearance_force_n(offset_x_m: float, offset_y_m: float, *, clearance_m: float,
+                                   stiffness_n_per_m: float) -> tuple[float, float]:
+    """Horizontal force of the centre bowl's rim (N, x and y) for a radial offset of the plate.
+
+    Zero while ``r = sqrt(x^2 + y^2) <= c``; ``-k (r - c)`` along the offset beyond it.
+    """
+    r = math.hypot(offset_x_m, offset_y_m)
+    if r <= clearance_m:
+        return 0.0, 0.0
+    scale = -stiffness_n_per_m * (r - clearance_m) / r
+    return scale * offset_x_m, scale * offset_y_m
+
+
+def side_bearing_force_n(compression_m, *, preload_n: float, stiffness_n_per_m: float) -> float:
+    """Vertical force of a constant-contact side bearing (N, compressive >= 0).
+
+    ``max(0, P_0 + k delta)``, ``delta`` the compression from the installed height.
+    """
+    return max(0.0, preload_n + stiffness_n_per_m * float(compression_m))
+
+
+def side_bearing_yaw_moment_nm(relative_yaw_rate_radps, *, normal_forces_n, half_spacing_m: float,
+                               friction: float, regularisation_speed_mps: float) -> float:
+    """Friction yaw moment of a pair of side bearings at ``+- y_sb`` on the bogie (N m).
+
+    Each bearing slides at ``|omega| y_sb``; the moment is
+    ``-mu (F_left + F_right) y_sb s(omega y_sb)`` with the regularised sign ``s``.
+    """
+    total = float(sum(max(float(f), 0.0) for f in normal_forces_n))
+    slip = float(relative_yaw_rate_radps) * half_spacing_m
+    return half_spacing_m * regularised_coulomb_force_n(
+        slip, force_limit_n=friction * total, regularisation_speed_mps=regularisation_speed_mps)
