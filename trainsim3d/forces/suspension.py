@@ -94,18 +94,6 @@ def wedge_column_normal_force_n(control_force_n, *, wedge_angle_rad: float,
     return control_force_n * num / den
 
 
-def check_wedge_geometry(*, wedge_angle_rad: float, column_friction: float,
-                         slope_friction: float, where: str) -> None:
-    """Raise a one-line :class:`InputError` naming *where* when the wedge would self-lock."""
-    for loading in (True, False):
-        try:
-            wedge_column_normal_force_n(1.0, wedge_angle_rad=wedge_angle_rad,
-                                        column_friction=column_friction,
-                                        slope_friction=slope_friction, loading=loading)
-        except InputError as exc:
-            raise InputError(f"{where}: {exc}") from None
-
-
 def wedge_friction_force_n(relative_velocity_mps, control_force_n, *, wedge_angle_rad: float,
                            column_friction: float, slope_friction: float,
                            regularisation_speed_mps: float) -> float:

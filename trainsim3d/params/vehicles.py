@@ -16,7 +16,8 @@ File layout (every number in the unit its key names, or a string with a unit)::
 
 The ``[coupler]`` block describes a whole connection between two vehicles of this type (both
 draft gears and the knuckle slack), as the sources give it. Later issues add 3-D blocks
-(``[body]``, ``[bogie]``, ...) to the same files; they are kept and ignored here.
+(``[mbs]``, validated by :mod:`trainsim3d.params.mbs`) to the same files; they are kept and
+ignored here.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from trainsim3d.longitudinal.model import BrakeSpec, TractionSpec, VehicleSpec
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
 
 LONGITUDINAL_SECTIONS = ("meta", "vehicle", "resistance", "coupler", "brake", "traction")
-THREE_D_SECTIONS = ("body", "bogie", "side_frame", "bolster", "wheelset", "suspension",
+THREE_D_SECTIONS = ("mbs", "body", "bogie", "side_frame", "bolster", "wheelset", "suspension",
                     "primary", "secondary", "coupler_3d", "wheel", "geometry")
 
 META = (Field("name", "str"), Field("source", "str"), Field("citation", "str", required=False,

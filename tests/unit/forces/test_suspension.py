@@ -45,10 +45,10 @@ def test_wedge_closed_form_satisfies_both_force_balances(loading):
     assert n0 == pytest.approx(f_s / (math.tan(t) - sign * mu_c), rel=1e-12)
 
 
-def test_self_locking_wedge_is_refused_with_its_place():
-    with pytest.raises(InputError, match=r"c80.toml \[mbs.wedge\].*self-locks"):
-        su.check_wedge_geometry(wedge_angle_rad=math.radians(15.0), column_friction=0.5,
-                                slope_friction=0.1, where="vehicles/c80.toml [mbs.wedge]")
+def test_self_locking_wedge_is_refused():
+    with pytest.raises(InputError, match="self-locks"):
+        su.wedge_column_normal_force_n(1e3, wedge_angle_rad=math.radians(15.0),
+                                       column_friction=0.5, slope_friction=0.1, loading=True)
 
 
 def test_wedge_friction_is_proportional_to_the_control_spring_force():
