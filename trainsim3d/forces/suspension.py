@@ -94,24 +94,33 @@ def wedge_column_normal_force_n(control_force_n, *, wedge_angle_rad: float,
     return control_force_n * num / den
 
 
-def wedge_friction_force_n(relative_velocity_mps, control_force_n, *, wedge_angle_rad: float,
+def wedge_friction_force_n(vertical_velocity_mps, control_force_n, *, wedge_angle_rad: float,
                            column_friction: float, slope_friction: float,
-                           regularisation_speed_mps: float) -> float:
-    """Vertical friction force of one wedge on the bolster (N, positive up).
+                           regularisation_speed_mps: float,
+                           lateral_velocity_mps: float = 0.0) -> tuple[float, float]:
+    """Friction force of one wedge on the bolster, ``(lateral, vertical)`` in N.
 
-    ``relative_velocity_mps`` is the bolster's vertical velocity relative to the side frame
-    (negative: loading). The column normal force is taken from the loading or the unloading
-    balance by the sign of the velocity, and the force is the regularised Coulomb law with
-    ``F_max = mu_c N``: it opposes the bolster's motion, is continuous through zero (the
-    regularisation is zero there) and proportional to the control-spring force.
+    ``vertical_velocity_mps`` is the bolster's velocity relative to the side frame (negative:
+    loading), ``lateral_velocity_mps`` its lateral slip along the column face. The column normal
+    force is the loading balance's for ``v_z << -v_eps`` and the unloading one's for
+    ``v_z >> v_eps``, blended in between by ``s = v_z / sqrt(v_z^2 + v_eps^2)``;
+    the friction ``mu_c N`` opposes the slip on the column face, regularised as in
+    :func:`regularised_coulomb_force_n` over the slip speed ``sqrt(v_y^2 + v_z^2)``. It is
+    continuous through zero slip and proportional to the control-spring force.
     """
-    v = float(relative_velocity_mps)
-    normal = wedge_column_normal_force_n(max(float(control_force_n), 0.0),
-                                         wedge_angle_rad=wedge_angle_rad,
-                                         column_friction=column_friction,
-                                         slope_friction=slope_friction, loading=v < 0.0)
-    return regularised_coulomb_force_n(v, force_limit_n=column_friction * normal,
-                                       regularisation_speed_mps=regularisation_speed_mps)
+    vz, vy = float(vertical_velocity_mps), float(lateral_velocity_mps)
+    kw = dict(wedge_angle_rad=wedge_angle_rad, column_friction=column_friction,
+              slope_friction=slope_friction)
+    control = max(float(control_force_n), 0.0)
+    n_load = wedge_column_normal_force_n(control, loading=True, **kw)
+    n_unload = wedge_column_normal_force_n(control, loading=False, **kw)
+    eps = regularisation_speed_mps
+    # the normal force passes from the unloading to the loading balance across the same
+    # regularisation band (a jump at v = 0 stalled Newton at the turning points of a bounce)
+    s_z = vz / math.sqrt(vz * vz + eps * eps)
+    normal = 0.5 * (n_load + n_unload) - 0.5 * (n_load - n_unload) * s_z
+    scale = -column_friction * normal / math.sqrt(vy * vy + vz * vz + eps * eps)
+    return scale * vy, scale * vz
 
 
 def centre_plate_friction_moment_nm(relative_yaw_rate_radps, *, vertical_force_n,

@@ -20,7 +20,8 @@ of rail, lateral positions from the track centre line, ``x`` forward from the bo
                         slope_friction, control_spring_stiffness_n_per_m (per wedge),
                         regularisation_speed_mps
     [mbs.centre_plate]  radius_m, friction, radial_clearance_m, height_m,
-                        vertical_stiffness_n_per_m, rim_stiffness_n_per_m,
+                        vertical_stiffness_n_per_m, vertical_damping_ns_per_m,
+                        rim_stiffness_n_per_m,
                         tilt_stiffness_nm_per_rad, regularisation_radps
     [mbs.side_bearing]  half_spacing_m, preload_n, stiffness_n_per_m, friction, height_m,
                         regularisation_speed_mps
@@ -91,6 +92,7 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
                      Field("radial_clearance_m", min=0.0, max=0.05, **_L),
                      Field("height_m", min=0.2, max=1.5, **_L),
                      Field("vertical_stiffness_n_per_m", min=1e6, max=1e11, **_K),
+                     Field("vertical_damping_ns_per_m", min=0.0, max=1e8),
                      Field("rim_stiffness_n_per_m", min=1e5, max=1e11, **_K),
                      Field("tilt_stiffness_nm_per_rad", min=1e4, max=1e10),
                      Field("regularisation_radps", min=1e-5, max=0.5)),
@@ -193,6 +195,7 @@ class CentrePlate:
     radial_clearance_m: float
     height_m: float
     vertical_stiffness_n_per_m: float
+    vertical_damping_ns_per_m: float
     rim_stiffness_n_per_m: float
     tilt_stiffness_nm_per_rad: float
     regularisation_radps: float

@@ -55,14 +55,17 @@ def test_wedge_friction_is_proportional_to_the_control_spring_force():
     """Friction rises with load: doubling F_s doubles the sliding friction (exactly, linear law)."""
     kw = dict(wedge_angle_rad=math.radians(40.0), column_friction=0.3, slope_friction=0.2,
               regularisation_speed_mps=1e-3)
-    f1 = su.wedge_friction_force_n(-0.1, 5e3, **kw)
-    f2 = su.wedge_friction_force_n(-0.1, 10e3, **kw)
+    f1 = su.wedge_friction_force_n(-0.1, 5e3, **kw)[1]
+    f2 = su.wedge_friction_force_n(-0.1, 10e3, **kw)[1]
     assert f1 > 0.0  # bolster moving down: friction pushes it up
     assert f2 == pytest.approx(2.0 * f1, rel=1e-12)
     n = su.wedge_column_normal_force_n(5e3, wedge_angle_rad=math.radians(40.0),
                                        column_friction=0.3, slope_friction=0.2, loading=True)
     # at 100 v_eps the regularised law is within 1/(2 * 100^2) = 5e-5 of mu_c N
     assert f1 == pytest.approx(0.3 * n, rel=6e-5)
+    # sliding along the face at 45 deg between lateral and vertical: same magnitude, split
+    fy, fz = su.wedge_friction_force_n(-0.1, 5e3, lateral_velocity_mps=0.1, **kw)
+    assert math.hypot(fy, fz) == pytest.approx(0.3 * n, rel=6e-5) and fy == pytest.approx(-fz)
 
 
 def test_energy_per_cycle_is_four_f_a_for_coulomb_friction():
@@ -80,7 +83,7 @@ def test_energy_per_cycle_is_four_f_a_for_coulomb_friction():
     assert energy == pytest.approx(4.0 * 3e3 * amp, rel=1e-3)
     kw = dict(wedge_angle_rad=math.radians(40.0), column_friction=0.3, slope_friction=0.2,
               regularisation_speed_mps=1e-4)
-    fw = np.array([su.wedge_friction_force_n(vi, 8e3, **kw) for vi in v])
+    fw = np.array([su.wedge_friction_force_n(vi, 8e3, **kw)[1] for vi in v])
     energy_w = -np.trapezoid(fw * v, t)
     n_load = su.wedge_column_normal_force_n(8e3, wedge_angle_rad=math.radians(40.0),
                                             column_friction=0.3, slope_friction=0.2, loading=True)

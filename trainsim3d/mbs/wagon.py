@@ -1,0 +1,214 @@
+"""A freight wagon on Exudyn: car body on two three-piece bogies, placed on the track.
+
+:func:`add_wagon` builds, from a vehicle file's ``[mbs]`` data (:mod:`trainsim3d.params.mbs`),
+the car body ``v{V}_body`` and two bogies (:func:`~trainsim3d.mbs.bogie.add_bogie`) centred at
+route positions ``s +- d/2`` (``d`` the bogie-centre distance, the wagon facing +s), and the
+body-bogie elements:
+
+``centre_plate`` (one per bogie, between bolster and body at the plate)
+    vertical contact stiffness and damping (bilateral: lift-off of the whole plate is not modelled, a
+    negative ``centre_plate_Fz_kN`` shows where it would happen), the bowl's radial clearance then the rim,
+    in-plane sliding friction ``mu F_v``, the rocking moment ``k phi`` clipped at ``F_v R`` and
+    the friction moment ``(2/3) mu F_v R`` against relative yaw
+    (:mod:`trainsim3d.forces.suspension`).
+``side_bearings`` (two per bogie at ``+- y_sb``)
+    constant-contact: ``max(0, P_0 + k delta)`` vertically (preloaded as built), friction
+    ``mu F`` against the body sliding over the bearing, which gives the yaw moment
+    ``mu (F_l + F_r) y_sb`` against bogie rotation.
+
+The body axis is the chord between the two bogie centres (a straight body on a curve), its up
+axis the mean of the track's at the centres (cant). Every element is unstrained as built: gravity
+then loads the wagon. Settle it dynamically: Exudyn's static solver did not converge on this
+model (measured: Newton stalls near 1e-5 relative residual once the preloaded side bearings are
+in, even with its stabiliser; the wheel spin and the friction-held directions have no static
+stiffness), while a dynamic settle reaches rest in about 1 s. Near rest Newton needs an absolute
+tolerance of about 1e-3 N: at 1e-6 N (the model default) a wagon at rest stopped after 1 s
+because the residual's round-off floor on 1e9 N/m elements lies above it.
+
+The handle gives what other builders need: the wheelsets in order from the front (contact
+elements need only :class:`~trainsim3d.mbs.wheelset.WheelsetHandle`), the draft-key points on
+the body (couplers), the axle-box points on each wheelset (brake-shoe reactions), and
+:meth:`WagonHandle.sample` with the suspension deflections, element forces and body
+accelerations by output name (``v{V}_...``).
+
+References
+----------
+Liu P., Wang K., Zhai W. et al., Vehicle System Dynamics 54(11), 2016, sections 4 and 4.3
+(freight wagon model; draft keys of the coupler model). Curving performance of heavy haul
+trains under braking conditions, section 3 (3-D C80 wagon: car body, bolster, side frames,
+adapters, wheelsets; side bearings).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+import exudyn as exu
+
+from trainsim3d.errors import InputError
+from trainsim3d.forces.suspension import (centre_plate_clearance_force_n,
+                                          centre_plate_friction_moment_nm,
+                                          centre_plate_rocking_moment_nm, side_bearing_force_n)
+from trainsim3d.mbs.bogie import SIDES, BogieHandle, add_bogie
+from trainsim3d.mbs.connectors import ConnectorHandle, add_spring_damper, element_force
+from trainsim3d.mbs.placement import track_pose
+from trainsim3d.mbs.system import BodyHandle, MbsModel
+from trainsim3d.mbs.wheelset import WheelsetHandle
+from trainsim3d.params.mbs import MbsWagon
+from trainsim3d.track import Alignment
+
+
+@dataclass(frozen=True)
+class WagonHandle:
+    """A wagon in a model. ``vehicle`` is its 1-based place in the consist."""
+
+    vehicle: int
+    name: str
+    data: MbsWagon
+    body: BodyHandle
+    bogies: tuple[BogieHandle, BogieHandle]
+    centre_plates: tuple[ConnectorHandle, ConnectorHandle]
+    side_bearings: tuple[ConnectorHandle, ...]
+
+    @property
+    def wheelsets(self) -> tuple[WheelsetHandle, ...]:
+        """The four wheelsets in order from the front (``v{V}_ws1`` .. ``v{V}_ws4``)."""
+        return self.bogies[0].wheelsets + self.bogies[1].wheelsets
+
+    def draft_key_point_m(self, end: str) -> np.ndarray:
+        """Draft-key point of the ``"front"`` or ``"rear"`` coupler, in car-body axes (m)."""
+        if end not in ("front", "rear"):
+            raise InputError(f"draft key end '{end}' is not valid; valid: front, rear")
+        sign = 1.0 if end == "front" else -1.0
+        b = self.data.body
+        return np.array([sign * b.draft_key_x_m, 0.0, b.draft_key_height_m - b.cg_height_m])
+
+    def axle_box_points(self) -> tuple[tuple[WheelsetHandle, str, np.ndarray], ...]:
+        """``(wheelset, side, point in wheelset axes)`` of the eight axle boxes (on the axle)."""
+        hs = self.data.side_frame.half_spacing_m
+        return tuple((ws, side, np.array([0.0, sign * hs, 0.0]))
+                     for ws in self.wheelsets for side, sign in SIDES)
+
+    def sample(self, model: MbsModel) -> dict[str, float]:
+        """Output values by name: deflections (mm), element forces (kN, kN m), accelerations.
+
+        ``v{V}_b{B}_{side}_spring_defl_mm`` (load springs, compression positive),
+        ``v{V}_b{B}_{side}_wedge_Fz_kN`` (control springs and wedge friction on the bolster),
+        ``v{V}_ws{W}_{side}_primary_defl_mm``, ``v{V}_b{B}_centre_plate_Fz_kN``,
+        ``v{V}_b{B}_centre_plate_yaw_kNm`` (moment on the body), ``v{V}_b{B}_side_bearing_
+        {side}_Fz_kN``, and ``v{V}_body_{x|y|z}_acc_mps2`` (car-body centre, body axes).
+        """
+        out: dict[str, float] = {}
+        for bogie, plate in zip(self.bogies, self.centre_plates):
+            out.update(bogie.sample(model))
+            force = element_force(model, plate)
+            out[f"{bogie.prefix}_centre_plate_Fz_kN"] = -1e-3 * float(force[2])
+            out[f"{bogie.prefix}_centre_plate_yaw_kNm"] = -1e-3 * float(force[5])
+        for bearing in self.side_bearings:
+            out[f"{bearing.name}_Fz_kN"] = -1e-3 * float(element_force(model, bearing)[2])
+        rot = model.rotation(self.body)
+        acc = rot.T @ body_acceleration(model, self.body)
+        for axis, value in zip("xyz", acc):
+            out[f"v{self.vehicle}_body_{axis}_acc_mps2"] = float(value)
+        return out
+
+
+def body_acceleration(model: MbsModel, body: BodyHandle) -> np.ndarray:
+    """Global acceleration of a body's centre (current configuration)."""
+    model.assemble()
+    return np.asarray(model.mbs.GetObjectOutputBody(
+        body._object, exu.OutputVariableType.Acceleration, localPosition=[0.0, 0.0, 0.0],
+        configuration=exu.ConfigurationType.Current))
+
+
+def centre_plate_law(wagon: MbsWagon):
+    """The centre plate's element law (body on bolster), in the element convention."""
+    cp = wagon.centre_plate
+
+    def law(d, phi, v, omega):
+        # bilateral: a whole-plate lift-off is not modelled (F_v < 0 in the output shows it);
+        # a one-sided law has no stiffness at the unloaded build state and stalls Newton there
+        vertical = -cp.vertical_stiffness_n_per_m * d[2] - cp.vertical_damping_ns_per_m * v[2]
+        rim_x, rim_y = centre_plate_clearance_force_n(d[0], d[1],
+                                                      clearance_m=cp.radial_clearance_m,
+                                                      stiffness_n_per_m=cp.rim_stiffness_n_per_m)
+        slip = math.sqrt(v[0] * v[0] + v[1] * v[1] + cp.regularisation_radps ** 2
+                         * cp.radius_m ** 2)
+        friction = cp.friction * vertical / slip
+        roll = centre_plate_rocking_moment_nm(phi[0], vertical_force_n=vertical,
+                                              radius_m=cp.radius_m,
+                                              tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
+        pitch = centre_plate_rocking_moment_nm(phi[1], vertical_force_n=vertical,
+                                               radius_m=cp.radius_m,
+                                               tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
+        yaw = centre_plate_friction_moment_nm(omega[2], vertical_force_n=vertical,
+                                              radius_m=cp.radius_m, friction=cp.friction,
+                                              regularisation_radps=cp.regularisation_radps)
+        # spring convention: the body (marker 1) receives minus the returned force and torque
+        return (-rim_x + friction * v[0], -rim_y + friction * v[1], -vertical,
+                -roll, -pitch, -yaw)
+    return law
+
+
+def side_bearing_law(wagon: MbsWagon):
+    """A constant-contact side bearing's element law (body on bolster)."""
+    sb = wagon.side_bearing
+
+    def law(d, phi, v, omega):
+        force = side_bearing_force_n(-d[2], preload_n=sb.preload_n,
+                                     stiffness_n_per_m=sb.stiffness_n_per_m)
+        scale = sb.friction * force / math.sqrt(v[0] * v[0] + v[1] * v[1]
+                                                + sb.regularisation_speed_mps ** 2)
+        return (scale * v[0], scale * v[1], -force, 0.0, 0.0, 0.0)
+    return law
+
+
+def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle: int,
+              s_m: float, speed_mps: float = 0.0) -> WagonHandle:
+    """Add a wagon whose body centre is at route position ``s_m``, facing +s, at ``speed_mps``.
+
+    Raises
+    ------
+    InputError
+        When the wagon does not lie on the route (``s_m -+ d/2 -+ a/2`` outside it).
+    """
+    half = 0.5 * wagon.bogie.centre_distance_m
+    reach = half + 0.5 * wagon.bogie.wheelbase_m
+    start, end = float(alignment.start_m), float(alignment.end_m)
+    if not (start <= s_m - reach and s_m + reach <= end):
+        raise InputError(f"wagon v{vehicle} at s = {s_m} m does not fit on the route "
+                         f"({start}..{end} m; its wheelsets reach +-{reach:.3f} m)")
+    front = add_bogie(model, alignment, wagon, vehicle=vehicle, index=1, s_m=s_m + half,
+                      first_wheelset=1, speed_mps=speed_mps)
+    rear = add_bogie(model, alignment, wagon, vehicle=vehicle, index=2, s_m=s_m - half,
+                     first_wheelset=3, speed_mps=speed_mps)
+    b = wagon.body
+    p_front, r_front = track_pose(alignment, s_m + half, height_m=b.cg_height_m)
+    p_rear, r_rear = track_pose(alignment, s_m - half, height_m=b.cg_height_m)
+    x_axis = (p_front - p_rear) / np.linalg.norm(p_front - p_rear)
+    up = r_front[:, 2] + r_rear[:, 2]
+    z_axis = up - (up @ x_axis) * x_axis
+    z_axis /= np.linalg.norm(z_axis)
+    rot = np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis])
+    body = model.add_rigid_body(f"v{vehicle}_body", mass_kg=b.mass_kg,
+                                inertia_kgm2=b.inertia_kgm2, position_m=0.5 * (p_front + p_rear),
+                                rotation=rot, velocity_mps=speed_mps * x_axis)
+    plates, bearings = [], []
+    for bogie in (front, rear):
+        pos, frame = track_pose(alignment, bogie.centre_s_m, height_m=wagon.centre_plate.height_m)
+        plates.append(add_spring_damper(model, f"{bogie.prefix}_centre_plate", bogie.bolster,
+                                        body, point_m=pos, frame=frame,
+                                        law=centre_plate_law(wagon)))
+        for side, sign in SIDES:
+            pos, frame = track_pose(alignment, bogie.centre_s_m,
+                                    lateral_m=sign * wagon.side_bearing.half_spacing_m,
+                                    height_m=wagon.side_bearing.height_m)
+            bearings.append(add_spring_damper(model, f"{bogie.prefix}_side_bearing_{side}",
+                                              bogie.bolster, body, point_m=pos, frame=frame,
+                                              law=side_bearing_law(wagon)))
+    return WagonHandle(vehicle=vehicle, name=wagon.name, data=wagon, body=body,
+                       bogies=(front, rear), centre_plates=(plates[0], plates[1]),
+                       side_bearings=tuple(bearings))
