@@ -10,8 +10,10 @@ Friction wedge (variable-friction snubber)
     each opposing the slip on its face), the two force balances of the wedge give the column
     normal force in closed form::
 
-        loading   (bolster moving down):  N = F_s (1 - mu_s tan t) / (tan t + mu_s - mu_c (1 - mu_s tan t))
-        unloading (bolster moving up):    N = F_s (1 + mu_s tan t) / (tan t - mu_s + mu_c (1 + mu_s tan t))
+        loading (bolster moving down):
+            N = F_s (1 - mu_s tan t) / (tan t + mu_s - mu_c (1 - mu_s tan t))
+        unloading (bolster moving up):
+            N = F_s (1 + mu_s tan t) / (tan t - mu_s + mu_c (1 + mu_s tan t))
 
     (derivation: column force ``(N, +-mu_c N)``, slope force ``N_s`` along the slope normal
     ``(-cos t, -sin t)`` plus ``+-mu_s N_s`` along the slope; horizontal and vertical sums zero).

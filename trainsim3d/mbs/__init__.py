@@ -2,8 +2,11 @@
 
 Modules: :mod:`~trainsim3d.mbs.system` (the model, solver settings, hooks, divergence checks),
 :mod:`~trainsim3d.mbs.placement` (bodies placed in the track frame),
-:mod:`~trainsim3d.mbs.wheelset` (the wheelset body). Builders return frozen handles; Exudyn
-object, node and marker indices never leave this package.
+:mod:`~trainsim3d.mbs.wheelset` (the wheelset body), :mod:`~trainsim3d.mbs.connectors`
+(six-axis elements defined in a global frame), :mod:`~trainsim3d.mbs.bogie` (the three-piece
+bogie) and :mod:`~trainsim3d.mbs.wagon` (the freight wagon from a vehicle file's ``[mbs]``
+data). Builders return frozen handles; Exudyn object, node and marker indices never leave this
+package.
 
 Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's machines):
 

@@ -6,9 +6,9 @@ route positions ``s +- d/2`` (``d`` the bogie-centre distance, the wagon facing 
 body-bogie elements:
 
 ``centre_plate`` (one per bogie, between bolster and body at the plate)
-    vertical contact stiffness and damping (bilateral: lift-off of the whole plate is not modelled, a
-    negative ``centre_plate_Fz_kN`` shows where it would happen), the bowl's radial clearance then the rim,
-    in-plane sliding friction ``mu F_v``, the rocking moment ``k phi`` clipped at ``F_v R`` and
+    vertical contact stiffness and damping (bilateral: lift-off of the whole plate is not
+    modelled, a negative ``centre_plate_Fz_kN`` shows where it would happen), the bowl's radial
+    clearance then the rim, in-plane sliding friction ``mu F_v``, the rocking moment ``k phi`` clipped at ``F_v R`` and
     the friction moment ``(2/3) mu F_v R`` against relative yaw
     (:mod:`trainsim3d.forces.suspension`).
 ``side_bearings`` (two per bogie at ``+- y_sb``)
@@ -138,12 +138,10 @@ def centre_plate_law(wagon: MbsWagon):
         slip = math.sqrt(v[0] * v[0] + v[1] * v[1] + cp.regularisation_radps ** 2
                          * cp.radius_m ** 2)
         friction = cp.friction * vertical / slip
-        roll = centre_plate_rocking_moment_nm(phi[0], vertical_force_n=vertical,
-                                              radius_m=cp.radius_m,
-                                              tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
-        pitch = centre_plate_rocking_moment_nm(phi[1], vertical_force_n=vertical,
-                                               radius_m=cp.radius_m,
-                                               tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
+        rocking = dict(vertical_force_n=vertical, radius_m=cp.radius_m,
+                       tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
+        roll = centre_plate_rocking_moment_nm(phi[0], **rocking)
+        pitch = centre_plate_rocking_moment_nm(phi[1], **rocking)
         yaw = centre_plate_friction_moment_nm(omega[2], vertical_force_n=vertical,
                                               radius_m=cp.radius_m, friction=cp.friction,
                                               regularisation_radps=cp.regularisation_radps)

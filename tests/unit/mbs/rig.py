@@ -28,6 +28,13 @@ SPIN_NM_PER_RAD = 1.0e6
 @dataclass(frozen=True)
 class Rig:
     wheels: tuple[tuple[WheelsetHandle, str, ConnectorHandle], ...]
+    frames: tuple[np.ndarray, ...]
+
+    def total_force_n(self, model: MbsModel) -> np.ndarray:
+        """Sum of the rig's forces on the wheelsets, global axes (N)."""
+        # the wheelset (marker 1) receives minus the spring force, given in the element axes
+        return sum(frame @ -element_force(model, el)[:3]
+                   for frame, (_, _, el) in zip(self.frames, self.wheels))
 
     def wheel_loads_n(self, model: MbsModel) -> dict[str, float]:
         """Vertical force of the rig on each wheel (N, up positive), ``v1_ws1_left`` ..."""
@@ -35,10 +42,16 @@ class Rig:
         return {f"v{ws.vehicle}_ws{ws.index}_{side}": float(element_force(model, el)[1])
                 for ws, side, el in self.wheels}
 
+    def wheel_lateral_forces_n(self, model: MbsModel) -> dict[str, float]:
+        """Lateral force of the rig on each wheel (N, along the axle to the left)."""
+        # the wheelset (marker 1) receives minus the spring force; element z is the axle
+        return {f"v{ws.vehicle}_ws{ws.index}_{side}": -float(element_force(model, el)[2])
+                for ws, side, el in self.wheels}
+
 
 def add_rig(model: MbsModel, wheelsets, *, vertical_n_per_m: float = VERTICAL_N_PER_M,
             lateral_n_per_m: float = LATERAL_N_PER_M) -> Rig:
-    wheels = []
+    wheels, frames = [], []
     for ws in wheelsets:
         pos = model.position(ws.body)
         rot = model.rotation(ws.body)
@@ -51,4 +64,5 @@ def add_rig(model: MbsModel, wheelsets, *, vertical_n_per_m: float = VERTICAL_N_
                            SPIN_NM_PER_RAD),
                 damping=(DAMPING_NS_PER_M,) * 3 + (0.0,) * 3)
             wheels.append((ws, side, el))
-    return Rig(wheels=tuple(wheels))
+            frames.append(axle_frame(rot))
+    return Rig(wheels=tuple(wheels), frames=tuple(frames))

@@ -80,6 +80,35 @@ def test_static_settling_matches_the_spring_rates(name):
     assert np.ptp(list(loads.values())) < 1e-3 * w.total_mass_kg * G_MPS2 / 8.0
 
 
+def test_settled_on_cant_the_rig_forces_balance_the_weight():
+    """At rest in the R 500 m curve with 80 mm cant: the rig forces balance gravity as a vector
+    (sum = W up), so in the track frame at the wagon centre Q = W cos(phi) and Y = -W sin(phi)
+    (the rig holds the wagon against sliding down-slope to the low, left rail). Checks the
+    placement on a canted curve and that no element leaks force. Tolerance 0.1 % of W. The run is
+    3 s: the suspension settles in 1.5 s (damping ratio >= 0.7), but the regularised friction of
+    plate and bearings lets the body creep down-slope inside the 3 mm bowl clearance (at about
+    v_eps times the ratio of the down-slope force to the friction limit, ~2.5 mm/s) until it
+    rests on the rim.
+    """
+    w = _variant("c80", friction=False, nest_damping_ns_per_m=5e5)
+    route = load_route("curve_r500")
+    model = MbsModel(settings=SETTINGS)
+    s_m = 500.0
+    wagon = add_wagon(model, route, w, vehicle=1, s_m=s_m)
+    rig = add_rig(model, wagon.wheelsets)
+    model.solve(3.0)
+    weight = w.total_mass_kg * G_MPS2
+    total = rig.total_force_n(model)
+    assert total == pytest.approx([0.0, 0.0, weight], abs=1e-3 * weight)
+    _, lateral, up = (np.asarray(v) for v in route.frame(s_m))
+    sin_phi = -lateral[2]  # the left rail is the low one: the lateral axis points down-slope
+    assert 0.05 < sin_phi < 0.06  # 80 mm over the 1.5 m rail spacing
+    assert total @ up == pytest.approx(weight * math.sqrt(1.0 - sin_phi ** 2), abs=1e-3 * weight)
+    assert total @ lateral == pytest.approx(-weight * sin_phi, abs=1e-3 * weight)
+    loads = rig.wheel_loads_n(model)
+    assert loads["v1_ws1_left"] > loads["v1_ws1_right"]  # the low rail carries more at rest
+
+
 def _chain_bounce_hz(w):
     """Damped frequency of the lowest mode of the vertical chain ground-wheelsets-side
     frames-bolsters-body, lumped by hand from the data.
