@@ -8,8 +8,8 @@ body-bogie elements:
 ``centre_plate`` (one per bogie, between bolster and body at the plate)
     vertical contact stiffness and damping (bilateral: lift-off of the whole plate is not
     modelled, a negative ``centre_plate_Fz_kN`` shows where it would happen), the bowl's radial
-    clearance then the rim, in-plane sliding friction ``mu F_v``, the rocking moment ``k phi`` clipped at ``F_v R`` and
-    the friction moment ``(2/3) mu F_v R`` against relative yaw
+    clearance then the rim, in-plane sliding friction ``mu F_v``, the rocking moment ``k phi``
+    clipped at ``F_v R`` and the friction moment ``(2/3) mu F_v R`` against relative yaw
     (:mod:`trainsim3d.forces.suspension`).
 ``side_bearings`` (two per bogie at ``+- y_sb``)
     constant-contact: ``max(0, P_0 + k delta)`` vertically (preloaded as built), friction
