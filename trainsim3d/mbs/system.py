@@ -163,6 +163,19 @@ class MbsModel:
         ht = exu.HT(rotation=rot.tolist(), translation=[float(v) for v in position_m])
         return int(self._mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=obj, localHT=ht)))
 
+    def set_initial_velocity(self, body: BodyHandle, *, velocity_mps: Sequence[float],
+                             angular_velocity_radps: Sequence[float]) -> None:
+        """Replace a body's initial velocity and angular velocity (both global), before solving.
+
+        For perturbed starts (a kick to excite a mode); the node stores the angular velocity in
+        body axes, so it is rotated with the body's current orientation.
+        """
+        rot = self.rotation(body)
+        local = rot.T @ np.asarray(angular_velocity_radps, dtype=float)
+        values = [float(v) for v in velocity_mps] + [float(v) for v in local]
+        self._mbs.SetNodeParameter(body._node, "initialVelocities", values)
+        self._assembled = False
+
     def ground_marker(self, position_m: Sequence[float] = (0.0, 0.0, 0.0),
                       rotation: np.ndarray | None = None) -> int:
         """A rigid marker fixed to ground at a global point and frame (index, mbs/ only)."""

@@ -86,3 +86,19 @@ def test_non_finite_state_is_a_named_divergence():
     with pytest.raises(SolverError, match=r"t = 0\.01.*runaway"):
         model.solve(0.1)
     assert math.isfinite(model.settings.step_s)
+
+
+def test_set_initial_velocity_kicks_a_rotated_body():
+    """A body yawed 90 deg kicked with global v and omega: free flight keeps both (no torque on
+    a body spinning about a principal axis); z follows v_z t - g t^2 / 2 (tolerance as above)."""
+    model = MbsModel()
+    yawed = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    body = model.add_rigid_body("kicked", mass_kg=2.0, inertia_kgm2=(1.0, 2.0, 3.0),
+                                position_m=(0.0, 0.0, 0.0), rotation=yawed)
+    model.set_initial_velocity(body, velocity_mps=(1.0, 0.0, 2.0),
+                               angular_velocity_radps=(0.5, 0.0, 0.0))
+    assert model.angular_velocity(body) == pytest.approx([0.5, 0.0, 0.0], abs=1e-12)
+    model.solve(0.1)
+    assert model.angular_velocity(body) == pytest.approx([0.5, 0.0, 0.0], abs=1e-9)
+    assert model.position(body)[2] == pytest.approx(0.2 - 0.5 * model.gravity_mps2 * 0.01,
+                                                    abs=1e-6)

@@ -15,7 +15,9 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import curve_fit
 
+from .planar import CrossSection
 from .rig import DAMPING_NS_PER_M, VERTICAL_N_PER_M, add_rig
 from trainsim3d.errors import InputError
 from trainsim3d.mbs.connectors import add_spring_damper
@@ -171,6 +173,63 @@ def test_bounce_frequency_matches_the_hand_calculation(name):
     expected = _chain_bounce_hz(w)
     assert 1.5 < expected < 8.0
     assert measured == pytest.approx(expected, rel=0.01)
+
+
+def _two_mode_fit(t, x, guesses_hz, zetas):
+    """Fit x(t) = c + sum of two damped oscillations; return the two frequencies (Hz)."""
+    def model(t, c, a1, b1, s1, w1, a2, b2, s2, w2):
+        return (c + np.exp(-s1 * t) * (a1 * np.cos(w1 * t) + b1 * np.sin(w1 * t))
+                + np.exp(-s2 * t) * (a2 * np.cos(w2 * t) + b2 * np.sin(w2 * t)))
+    w1, w2 = (2.0 * math.pi * f for f in guesses_hz)
+    start = [0.0, 0.0, 1e-3, zetas[0] * w1, w1, 0.0, 1e-3, zetas[1] * w2, w2]
+    p, _ = curve_fit(model, t, x, p0=start, maxfev=20000)
+    residual = x - model(t, *p)
+    return p[4] / (2.0 * math.pi), p[8] / (2.0 * math.pi), float(np.sqrt(np.mean(residual ** 2)))
+
+
+def test_roll_frequencies_match_the_cross_section_hand_model():
+    """C80 loaded, friction off, bowl clearance 0 (friction holds the plate under small motion
+    in service; the hand model has no clearance), kicked at 0.02 rad/s in roll at the drop.
+
+    Reference: the two sway (roll) modes of the lumped cross-section (tests/unit/mbs/planar.py),
+    linearised at its own static equilibrium: lower sway about 0.89 Hz, upper sway about 2.79 Hz
+    (the bounce, 2.30 Hz, is symmetric and does not show in the roll angle). Measured: the body
+    roll angle fitted with two damped oscillations. Tolerance 1 %: the lumping is exact for a
+    motion equal at both bogies, the fit leaves a residual below 1 % of the peak, and the
+    rocking limit F_v R of the plate (76 kN m) is far from the moments of a 1 mrad roll.
+    """
+    w = load_mbs_wagon("c80")
+    w = dataclasses.replace(
+        w, wedge=dataclasses.replace(w.wedge, column_friction=0.0),
+        load_springs=dataclasses.replace(w.load_springs, damping_ns_per_m=7e4),
+        centre_plate=dataclasses.replace(w.centre_plate, friction=0.0, radial_clearance_m=0.0),
+        side_bearing=dataclasses.replace(w.side_bearing, friction=0.0))
+    _, mass, damping, stiffness = CrossSection(w).linearise()
+    n = mass.shape[0]
+    first_order = np.block([[np.zeros((n, n)), np.eye(n)],
+                            [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, damping)]])
+    lam, vec = np.linalg.eig(first_order)
+    body_roll = n - 1  # the body is the last of the five planar bodies, roll its third coordinate
+    sway = sorted((lam[i] for i in range(2 * n) if lam[i].imag > 0
+                   and abs(vec[body_roll, i]) > 1e-3 * np.max(np.abs(vec[:n, i]))),
+                  key=lambda v: v.imag)[:2]
+    expected = [v.imag / (2.0 * math.pi) for v in sway]
+    zetas = [-v.real / abs(v) for v in sway]
+    assert 0.5 < expected[0] < 1.5 and 2.0 < expected[1] < 4.0
+
+    model, wagon, _ = _build(w)
+    axis = model.rotation(wagon.body)[:, 0]
+    model.set_initial_velocity(wagon.body, velocity_mps=(0.0, 0.0, 0.0),
+                               angular_velocity_radps=0.02 * axis)
+    record = []
+    model.add_sampler(2e-3, lambda t: record.append(
+        (t, math.asin(model.rotation(wagon.body)[2, 1]))))
+    model.solve(3.0)
+    t, roll = (np.array(v) for v in zip(*record))
+    f1, f2, rms = _two_mode_fit(t, roll, expected, zetas)
+    assert rms < 0.01 * np.max(np.abs(roll))
+    assert f1 == pytest.approx(expected[0], rel=0.01)
+    assert f2 == pytest.approx(expected[1], rel=0.01)
 
 
 def test_wedge_friction_follows_the_wedge_balance_and_rises_with_load():
