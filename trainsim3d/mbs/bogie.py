@@ -45,6 +45,7 @@ from trainsim3d.forces.suspension import wedge_friction_force_n
 from trainsim3d.mbs.connectors import (ConnectorHandle, add_spring_damper, element_displacement,
                                        element_force)
 from trainsim3d.mbs.placement import track_pose
+from trainsim3d.mbs.scene import Scene
 from trainsim3d.mbs.system import BodyHandle, MbsModel
 from trainsim3d.mbs.wheelset import WheelsetHandle, add_wheelset
 from trainsim3d.params.mbs import MbsWagon
@@ -111,10 +112,12 @@ def _wedge_law(wagon: MbsWagon):
 
 
 def add_bogie(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle: int,
-              index: int, s_m: float, first_wheelset: int, speed_mps: float = 0.0) -> BogieHandle:
+              index: int, s_m: float, first_wheelset: int, speed_mps: float = 0.0,
+              scene: Scene | None = None) -> BogieHandle:
     """Add a three-piece bogie centred at route position ``s_m`` (plan metres), facing +s.
 
     ``first_wheelset`` is the 1-based place (from the vehicle's front) of its leading wheelset.
+    With a *scene*, simple shapes of its bodies are registered for the pictures.
     """
     name = f"v{vehicle}_b{index}"
     half_base = 0.5 * wagon.bogie.wheelbase_m
@@ -128,9 +131,14 @@ def add_bogie(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
                      speed_mps=speed_mps)
         for k, sign in enumerate((1.0, -1.0)))
     pos, rot = track_pose(alignment, s_m, height_m=wagon.bolster.cg_height_m)
+    # running along the curve: yaw rate V kappa about the track normal, and points left of the
+    # centre line slower by the factor (1 - kappa y)
+    kappa = float(alignment.curvature(float(s_m)))
+    yaw_rate = speed_mps * kappa * rot[:, 2]
     bolster = model.add_rigid_body(f"{name}_bolster", mass_kg=wagon.bolster.mass_kg,
                                    inertia_kgm2=wagon.bolster.inertia_kgm2, position_m=pos,
-                                   rotation=rot, velocity_mps=speed_mps * rot[:, 0])
+                                   rotation=rot, velocity_mps=speed_mps * rot[:, 0],
+                                   angular_velocity_radps=yaw_rate)
     hs = wagon.side_frame.half_spacing_m
     side_frames = []
     for side, sign in SIDES:
@@ -139,7 +147,8 @@ def add_bogie(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
         side_frames.append(model.add_rigid_body(
             f"{name}_side_frame_{side}", mass_kg=wagon.side_frame.mass_kg,
             inertia_kgm2=wagon.side_frame.inertia_kgm2, position_m=pos, rotation=rot,
-            velocity_mps=speed_mps * rot[:, 0]))
+            velocity_mps=speed_mps * (1.0 - kappa * sign * hs) * rot[:, 0],
+            angular_velocity_radps=yaw_rate))
     p = wagon.primary
     pad_k = (p.stiffness_x_n_per_m, p.stiffness_z_n_per_m, p.stiffness_y_n_per_m,
              p.roll_stiffness_nm_per_rad, p.yaw_stiffness_nm_per_rad, 0.0)
@@ -166,6 +175,14 @@ def add_bogie(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
                                          damping=spring_c))
         wedges.append(add_spring_damper(model, f"{name}_{side}_wedges", frame_body, bolster,
                                         point_m=pos, frame=rot, law=_wedge_law(wagon)))
+    if scene is not None:
+        scene.add_box(bolster, (0.45, 2.0 * hs + 0.3, 0.3), color=(70, 110, 170, 255))
+        for frame_body in side_frames:
+            scene.add_box(frame_body, (wagon.bogie.wheelbase_m + 0.6, 0.25, 0.35),
+                          color=(60, 60, 70, 255))
+        for ws in wheelsets:
+            scene.add_wheelset_shape(ws.body, radius_m=wagon.wheelset.radius_m,
+                                     half_spacing_m=wagon.wheelset.contact_half_spacing_m)
     return BogieHandle(vehicle=vehicle, index=index, centre_s_m=float(s_m), bolster=bolster,
                        side_frames=(side_frames[0], side_frames[1]),
                        wheelsets=(wheelsets[0], wheelsets[1]), primary=tuple(primary),

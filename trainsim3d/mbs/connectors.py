@@ -11,6 +11,13 @@ Sign convention (Exudyn's): the element returns the *spring* force ``f`` (and to
 axes, ``f = K d + D v`` for a linear element; marker 1 receives ``-f`` and marker 0 ``+f``. A
 nonlinear law is a Python callable ``law(d, phi, v, omega) -> (fx, fy, fz, mx, my, mz)`` in the
 same convention, evaluated by Exudyn in every Newton iteration.
+
+Measured pitfall (Exudyn 1.13.6): ``ComputeODE2Eigenvalues`` is wrong for elements with a
+``law``: a single body on one law element that returns exactly ``K d`` gave eigenvalues
+(-270, -179, 0, 279, 370, 1000) where the same built-in linear element gives (47.5, 48.8, 333,
+1000, 1052, 2051) (rad^2/s^2, only the decoupled vertical one agrees). Time integration with
+such elements is right (the wagon tests compare it with closed forms), so frequencies are
+measured from free decay, not from Exudyn's linearisation.
 """
 
 from __future__ import annotations

@@ -55,6 +55,7 @@ from trainsim3d.forces.suspension import (centre_plate_clearance_force_n,
 from trainsim3d.mbs.bogie import SIDES, BogieHandle, add_bogie
 from trainsim3d.mbs.connectors import ConnectorHandle, add_spring_damper, element_force
 from trainsim3d.mbs.placement import track_pose
+from trainsim3d.mbs.scene import Scene
 from trainsim3d.mbs.system import BodyHandle, MbsModel
 from trainsim3d.mbs.wheelset import WheelsetHandle
 from trainsim3d.params.mbs import MbsWagon
@@ -165,8 +166,12 @@ def side_bearing_law(wagon: MbsWagon):
 
 
 def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle: int,
-              s_m: float, speed_mps: float = 0.0) -> WagonHandle:
+              s_m: float, speed_mps: float = 0.0, scene: Scene | None = None) -> WagonHandle:
     """Add a wagon whose body centre is at route position ``s_m``, facing +s, at ``speed_mps``.
+
+    With a *scene*, simple shapes of its bodies are registered for the pictures (the car body
+    as a box between the draft keys, from the centre-plate height up, symmetric about its
+    centre of gravity).
 
     Raises
     ------
@@ -180,9 +185,9 @@ def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
         raise InputError(f"wagon v{vehicle} at s = {s_m} m does not fit on the route "
                          f"({start}..{end} m; its wheelsets reach +-{reach:.3f} m)")
     front = add_bogie(model, alignment, wagon, vehicle=vehicle, index=1, s_m=s_m + half,
-                      first_wheelset=1, speed_mps=speed_mps)
+                      first_wheelset=1, speed_mps=speed_mps, scene=scene)
     rear = add_bogie(model, alignment, wagon, vehicle=vehicle, index=2, s_m=s_m - half,
-                     first_wheelset=3, speed_mps=speed_mps)
+                     first_wheelset=3, speed_mps=speed_mps, scene=scene)
     b = wagon.body
     p_front, r_front = track_pose(alignment, s_m + half, height_m=b.cg_height_m)
     p_rear, r_rear = track_pose(alignment, s_m - half, height_m=b.cg_height_m)
@@ -193,7 +198,13 @@ def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
     rot = np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis])
     body = model.add_rigid_body(f"v{vehicle}_body", mass_kg=b.mass_kg,
                                 inertia_kgm2=b.inertia_kgm2, position_m=0.5 * (p_front + p_rear),
-                                rotation=rot, velocity_mps=speed_mps * x_axis)
+                                rotation=rot, velocity_mps=speed_mps * x_axis,
+                                angular_velocity_radps=speed_mps
+                                * float(alignment.curvature(float(s_m))) * z_axis)
+    if scene is not None:
+        height = 2.0 * (b.cg_height_m - wagon.centre_plate.height_m)
+        scene.add_box(body, (2.0 * b.draft_key_x_m, 2.0 * wagon.side_frame.half_spacing_m + 1.1,
+                             height), color=(180, 70, 50, 255))
     plates, bearings = [], []
     for bogie in (front, rear):
         pos, frame = track_pose(alignment, bogie.centre_s_m, height_m=wagon.centre_plate.height_m)

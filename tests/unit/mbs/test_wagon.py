@@ -21,6 +21,7 @@ from .planar import CrossSection
 from .rig import DAMPING_NS_PER_M, VERTICAL_N_PER_M, add_rig
 from trainsim3d.errors import InputError
 from trainsim3d.mbs.connectors import add_spring_damper
+from trainsim3d.mbs.scene import Scene
 from trainsim3d.mbs.system import MbsModel, SolverSettings
 from trainsim3d.mbs.wagon import add_wagon, centre_plate_law, side_bearing_law
 from trainsim3d.params.mbs import load_mbs_wagon
@@ -312,10 +313,16 @@ def test_handle_points_names_and_bad_placement():
     w = load_mbs_wagon("c70")
     route = load_route("curve_r500")
     model = MbsModel(settings=SETTINGS)
-    wagon = add_wagon(model, route, w, vehicle=2, s_m=route.start_m + 300.0, speed_mps=16.7)
+    scene = Scene()
+    wagon = add_wagon(model, route, w, vehicle=2, s_m=route.start_m + 500.0, speed_mps=16.7,
+                      scene=scene)
+    assert len(scene) == 11  # body + 2 x (bolster, 2 side frames, 2 wheelsets)
+    body_mesh = next(p.mesh for p in scene.meshes(model) if p.name == "v2_body")
+    # the body box reaches from the centre plate up, its centre at the body's centre
+    assert body_mesh.bounds.mean(axis=0) == pytest.approx(model.position(wagon.body), abs=1e-9)
     assert [ws.body.name for ws in wagon.wheelsets] == [f"v2_ws{i}" for i in range(1, 5)]
     assert [ws.start_s_m for ws in wagon.wheelsets] == pytest.approx(
-        [route.start_m + 300.0 + d for d in (4.605 + 0.915, 4.605 - 0.915, -4.605 + 0.915,
+        [route.start_m + 500.0 + d for d in (4.605 + 0.915, 4.605 - 0.915, -4.605 + 0.915,
                                             -4.605 - 0.915)])
     front = wagon.draft_key_point_m("front")
     assert front == pytest.approx([6.188, 0.0, 0.88 - 2.05])
@@ -326,6 +333,10 @@ def test_handle_points_names_and_bad_placement():
         expected = np.asarray(route.position(ws.start_s_m)) \
             + ws.radius_m * np.asarray(route.frame(ws.start_s_m)[2])
         assert np.linalg.norm(model.position(ws.body) - expected) < 1e-9
+    # running in the circular curve: everything above the wheelsets yaws at V / R (R 500 m)
+    for body in (wagon.body, wagon.bogies[0].bolster, wagon.bogies[1].side_frames[0]):
+        assert model.angular_velocity(body) @ np.asarray(route.frame(route.start_m + 500.0)[2]) \
+            == pytest.approx(16.7 / 500.0, rel=1e-3)
     with pytest.raises(InputError, match="draft key end"):
         wagon.draft_key_point_m("middle")
     with pytest.raises(InputError, match="does not fit on the route"):
