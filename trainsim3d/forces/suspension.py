@@ -66,6 +66,10 @@ def regularised_coulomb_force_n(slip_velocity_mps, *, force_limit_n,
 
     Works on scalars and arrays; ``force_limit_n`` >= 0 is the Coulomb value ``mu N``.
     """
+    if isinstance(slip_velocity_mps, float) and isinstance(force_limit_n, float):
+        # scalar path (called per Newton iteration from the 3-D elements): plain math
+        v = slip_velocity_mps
+        return -force_limit_n * v / math.sqrt(v * v + regularisation_speed_mps ** 2)
     v = np.asarray(slip_velocity_mps, dtype=float)
     out = -np.asarray(force_limit_n, dtype=float) * v / np.sqrt(v * v
                                                                  + regularisation_speed_mps ** 2)
