@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from trainsim3d.errors import InputError, closest_name
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import Field, check_table, read_toml
 
 _M = dict(dimension="mass", unit="kg")
 _L = dict(dimension="length", unit="m")
@@ -256,21 +256,6 @@ def _inertia(values: list[float], where: str) -> tuple[float, float, float]:
     return (float(a), float(b), float(c))
 
 
-def find_mbs_file(name_or_path: str | Path) -> Path:
-    """A vehicle name (``"c80"``) or a path to its file."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml":
-        if not path.is_file():
-            raise InputError(f"{path}: vehicle file not found")
-        return path
-    candidate = repo_data_dir("vehicles") / f"{name_or_path}.toml"
-    if not candidate.is_file():
-        names = sorted(p.stem for p in repo_data_dir("vehicles").glob("*.toml"))
-        raise InputError(f"unknown vehicle '{name_or_path}'{closest_name(str(name_or_path), names)}"
-                         f"; valid: {', '.join(names)}")
-    return candidate
-
-
 def mbs_from_table(raw_file: dict, *, where: str) -> MbsWagon:
     """Validate a parsed vehicle file's ``[mbs]`` section (*where* names the file in errors)."""
     if "mbs" not in raw_file:
@@ -360,6 +345,8 @@ def _check_consistency(w: MbsWagon, raw_file: dict, where: str) -> None:
 
 
 def load_mbs_wagon(name_or_path: str | Path) -> MbsWagon:
-    """Read and validate the ``[mbs]`` section of a vehicle file (name or path)."""
-    path = find_mbs_file(name_or_path)
+    """Read and validate the ``[mbs]`` section of a vehicle file (name or path, resolved as the
+    1-D loader resolves it)."""
+    from trainsim3d.params.vehicles import find_vehicle_file  # one resolver for vehicle names
+    path = find_vehicle_file(name_or_path)
     return mbs_from_table(read_toml(path), where=str(path))

@@ -9,7 +9,8 @@ import pytest
 
 from trainsim3d.errors import InputError
 from trainsim3d.params.mbs import SECTIONS, load_mbs_wagon, mbs_from_table
-from trainsim3d.params.schema import read_toml, repo_data_dir
+from trainsim3d.params.schema import read_toml
+from trainsim3d.params.vehicles import find_vehicle_file
 
 WAGONS = ("c80", "c80_tare", "c70", "c70_tare")
 
@@ -19,7 +20,7 @@ def test_shipped_wagons_load_and_add_up(name):
     """Parts sum to the 1-D mass (the loader's 0.5 % check) and every key is either sourced in a
     comment or listed as representative (the list only names real keys)."""
     w = load_mbs_wagon(name)
-    assert w.total_mass_kg == pytest.approx(read_toml(repo_data_dir("vehicles") / f"{name}.toml")
+    assert w.total_mass_kg == pytest.approx(read_toml(find_vehicle_file(name))
                                             ["vehicle"]["mass_kg"], rel=5e-3)
     assert w.representative and all("." in r for r in w.representative)
     assert 0.0 < w.wedge.angle_rad < math.pi / 2
@@ -36,7 +37,7 @@ def test_tare_and_loaded_share_the_bogie():
 
 
 def _raw():
-    return read_toml(repo_data_dir("vehicles") / "c80.toml")
+    return read_toml(find_vehicle_file("c80"))
 
 
 def test_unknown_key_is_refused_with_the_closest_name():
@@ -79,3 +80,10 @@ def test_units_in_strings_are_converted():
     assert w.centre_plate.radius_m == pytest.approx(0.1875)
     assert w.primary.stiffness_z_n_per_m == pytest.approx(2e8)
     assert set(SECTIONS) >= {"wedge", "centre_plate", "side_bearing", "load_springs"}
+
+
+def test_files_without_3d_data_and_unknown_names_are_refused():
+    with pytest.raises(InputError, match=r"hxd2.toml: no \[mbs\] section"):
+        load_mbs_wagon("hxd2")
+    with pytest.raises(InputError, match="unknown vehicle 'c08'"):
+        load_mbs_wagon("c08")
