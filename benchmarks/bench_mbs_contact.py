@@ -8,7 +8,8 @@ against an implicit run at a five times smaller step (largest lateral difference
 and the lateral amplitude left of a 2 mm start offset after 1 s).
 
 Model: 12 free wheelsets (LM wheel on CHN60 1:40), 100 kN each on the axle, 20 m/s on tangent
-track; the support models ``rigid`` and ``zhai_ballasted`` (3 track masses per wheel). The
+track; the support models ``rigid``, ``moving_rail_mass`` (2 track masses per wheel) and
+``zhai_ballasted`` (3 per wheel). The
 machine is shared: timings are inflated by other users' load; compare rows of one run.
 """
 
@@ -32,7 +33,7 @@ SPEED_MPS = 20.0
 LOAD_N = 100e3
 
 
-def _build(table, *, n, support, coupling, step_s, offset_m=0.0, numerical=False):
+def _build(table, *, n, support, coupling, step_s, offset_m=0.0, numerical=False, shared=True):
     route = load_route("level_tangent_10km")
     model = MbsModel(settings=SolverSettings(step_s=step_s,
                                             connector_jacobian_numerical=numerical))
@@ -45,7 +46,8 @@ def _build(table, *, n, support, coupling, step_s, offset_m=0.0, numerical=False
                           lateral_m=offset_m)
         model.add_force(ws.body, lambda t: (0.0, 0.0, -LOAD_N))
         handles.append(add_wheel_rail(model, ws, rails, table,
-                                      settings=WheelRailSettings(coupling=coupling)))
+                                      settings=WheelRailSettings(coupling=coupling,
+                                                                shared_connector=shared)))
         sets.append(ws)
     return model, rails, sets, handles
 
@@ -53,16 +55,14 @@ def _build(table, *, n, support, coupling, step_s, offset_m=0.0, numerical=False
 def _count_calls(model, handles):
     """Wrap every contact user function with a call counter (before the solve)."""
     counter = [0]
-    for h in handles:
-        for wheel in (h.left, h.right):
-            fn = model.mbs.GetObjectParameter(wheel._connector,
-                                              "springForceTorqueUserFunction")["function"]
+    connectors = {wheel._connector for h in handles for wheel in (h.left, h.right)}
+    for connector in sorted(connectors):
+        fn = model.mbs.GetObjectParameter(connector, "springForceTorqueUserFunction")["function"]
 
-            def counted(*args, fn=fn):
-                counter[0] += 1
-                return fn(*args)
-            model.mbs.SetObjectParameter(wheel._connector, "springForceTorqueUserFunction",
-                                         counted)
+        def counted(*args, fn=fn):
+            counter[0] += 1
+            return fn(*args)
+        model.mbs.SetObjectParameter(connector, "springForceTorqueUserFunction", counted)
     return counter
 
 
@@ -79,18 +79,22 @@ def _cost_per_call_s(model, handle) -> float:
     return (time.perf_counter() - t0) / reps
 
 
-def cost_row(table, *, support, coupling, step_s=5e-4, duration_s=1.0):
+def cost_row(table, *, support, coupling, step_s=5e-4, duration_s=1.0, shared=True):
     model, rails, sets, handles = _build(table, n=N_WHEELSETS, support=support,
-                                         coupling=coupling, step_s=step_s)
+                                         coupling=coupling, step_s=step_s, shared=shared)
     counter = _count_calls(model, handles)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     model.solve(duration_s)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     per_call = _cost_per_call_s(model, handles[0])
-    calls = counter[0] if coupling == "implicit" else 2 * N_WHEELSETS * duration_s / step_s
+    n_connectors = len({w._connector for h in handles for w in (h.left, h.right)})
+    calls = counter[0] if coupling == "implicit" else n_connectors * duration_s / step_s
     return dict(bodies=len(model.bodies), contacts=2 * N_WHEELSETS, step=step_s,
-                wall_per_s=wall / duration_s, share=min(1.0, calls * per_call / wall),
-                calls_per_step=calls / (duration_s / step_s) / (2 * N_WHEELSETS))
+                connectors=n_connectors, wall_per_s=wall / duration_s, cpu_per_s=cpu / duration_s,
+                share=min(1.0, calls * per_call / wall),
+                calls_per_step=calls / (duration_s / step_s) / n_connectors)
 
 
 def lateral_history(table, *, coupling, step_s, duration_s=1.0):
@@ -110,18 +114,22 @@ def main() -> None:
                                    yaw_rad=(-0.02, -0.01, -0.005, 0.0, 0.005, 0.01, 0.02))
     cost_row(table, support="rigid", coupling="implicit", duration_s=0.01)  # compile, warm up
     reference = lateral_history(table, coupling="implicit", step_s=1e-4)
-    print(f"{'alternative':34s} {'bodies':>6s} {'contacts':>8s} {'step s':>7s} "
-          f"{'integrator':>10s} {'wall s/s':>8s} {'contact':>7s} {'calls/step':>10s} "
+    print(f"{'alternative':34s} {'bodies':>6s} {'contacts':>8s} {'conn.':>5s} {'step s':>7s} "
+          f"{'integrator':>10s} {'wall s/s':>8s} {'cpu s/s':>7s} {'contact':>7s} {'calls/step':>10s} "
           f"{'max dy mm':>9s} {'y(1s) mm':>8s}")
-    for support in ("rigid", "zhai_ballasted"):
-        for coupling in ("implicit", "explicit"):
+    cases = [("rigid", "implicit", True), ("rigid", "implicit", False),
+             ("rigid", "explicit", True), ("moving_rail_mass", "implicit", False),
+             ("zhai_ballasted", "implicit", False), ("zhai_ballasted", "explicit", False)]
+    for support, coupling, shared in cases:
+        name = (f"{coupling} {'per wheelset' if shared else 'per wheel'} / {support}")
+        if True:
             try:
-                row = cost_row(table, support=support, coupling=coupling)
+                row = cost_row(table, support=support, coupling=coupling, shared=shared)
             except Exception as exc:  # a diverging alternative is a result, not a crash
-                print(f"{coupling + ' / ' + support:34s} failed: {str(exc).splitlines()[0]}")
+                print(f"{name:34s} failed: {str(exc).splitlines()[0][:70]}")
                 continue
             acc = ""
-            if support == "rigid":
+            if support == "rigid" and shared:
                 try:
                     ys = lateral_history(table, coupling=coupling, step_s=5e-4)
                     n = min(ys.size, reference.size)
@@ -129,9 +137,9 @@ def main() -> None:
                            f"{ys[-1] * 1e3:8.4f}")
                 except Exception as exc:
                     acc = f"failed: {str(exc).splitlines()[0][:40]}"
-            print(f"{coupling + ' connector / ' + support:34s} {row['bodies']:6d} "
-                  f"{row['contacts']:8d} {row['step']:7.0e} {'gen-alpha':>10s} "
-                  f"{row['wall_per_s']:8.3f} {row['share']:7.0%} {row['calls_per_step']:10.2f} "
+            print(f"{name:34s} {row['bodies']:6d} "
+                  f"{row['contacts']:8d} {row['connectors']:5d} {row['step']:7.0e} {'gen-alpha':>10s} "
+                  f"{row['wall_per_s']:8.3f} {row['cpu_per_s']:7.3f} {row['share']:7.0%} {row['calls_per_step']:10.2f} "
                   f"{acc}")
     print(f"reference: implicit at 1e-4 s, y(1 s) = {reference[-1] * 1e3:.4f} mm "
           "(free wheelset, 2 mm start offset, 20 m/s)")

@@ -134,7 +134,9 @@ class WheelRailSettings:
     ``normal_damping_s_per_m`` is Hunt & Crossley's ``chi``: 5 s/m gives about 15 % of critical
     damping to a wheel bouncing on its Hertz spring under 50 kN (``c = chi N`` against
     ``2 sqrt(1.5 N / delta * m)``). ``min_rolling_speed_mps`` keeps creepages finite at standstill
-    (below it the creep law acts as a stiff viscous damper).
+    (below it the creep law acts as a stiff viscous damper). ``coupling``: :data:`COUPLINGS`.
+    ``shared_connector``: on rigid track, one connector for both wheels of a wheelset (one
+    Python call per evaluation instead of two); ``False`` gives one per wheel (measured).
     """
 
     creep_law: str = "shen_hedrick_elkins"
@@ -148,6 +150,7 @@ class WheelRailSettings:
     polach_k_s: float = 1.0
     fastsim_grid: int = 20
     coupling: str = "implicit"
+    shared_connector: bool = True
 
     def __post_init__(self) -> None:
         if self.coupling not in COUPLINGS:
@@ -395,66 +398,103 @@ class WheelRailHandle:
         return out
 
 
+def _kernel_args(side: str, table: WheelRailTable, settings: WheelRailSettings, seat,
+                 ktab: np.ndarray) -> tuple:
+    """The kernel's arguments after the kinematics for one wheel (arrays live, reused)."""
+    vals = table.values[side]
+    if vals.shape[0] != N_COLUMNS:
+        raise InputError("add_wheel_rail: the contact table has the wrong layout")
+    return (1.0 if side == "left" else -1.0, table.y_m, table.yaw_rad, vals,
+            seat.irregularity(side), settings.parameter_vector(side, table), ktab,
+            np.zeros((11, 2)))
+
+
+def _state_function(args: tuple):
+    """``state(mbs, connector) -> (diagnostics, force6)`` of one wheel at the current state."""
+    diag = np.zeros(N_DIAG)
+    ovt = exu.OutputVariableType
+
+    def state(mbs, connector):
+        get = mbs.GetObjectOutput
+        d = get(connector, ovt.DisplacementLocal)
+        rot = get(connector, ovt.Rotation)
+        v = get(connector, ovt.VelocityLocal)
+        w = get(connector, ovt.AngularVelocityLocal)
+        out6 = np.zeros(6)
+        _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1], w[2],
+                      *args, out6, diag)
+        return diag.copy(), out6
+    return state
+
+
+def _force_function(sides: list[tuple]):
+    """The connector user function for one wheel, or for both wheels of a wheelset that share
+    their rail marker (rigid track: one Python call per evaluation instead of two)."""
+    if len(sides) == 1:
+        (a,) = sides
+        out_a, diag_a = np.zeros(6), np.zeros(N_DIAG)
+
+        def force(mbs, t, index, d, rot, v, w, *_unused, a=a, out_a=out_a, diag_a=diag_a):
+            _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1],
+                          w[2], *a, out_a, diag_a)
+            return out_a
+        return force
+    a, b = sides
+    out_a, diag_a, out_b, diag_b = np.zeros(6), np.zeros(N_DIAG), np.zeros(6), np.zeros(N_DIAG)
+
+    def force_pair(mbs, t, index, d, rot, v, w, *_unused, a=a, b=b, out_a=out_a,
+                   diag_a=diag_a, out_b=out_b, diag_b=diag_b):
+        d0, d1, d2 = d[0], d[1], d[2]
+        r0, r1 = rot[0], rot[1]
+        v0, v1, v2 = v[0], v[1], v[2]
+        w0, w1, w2 = w[0], w[1], w[2]
+        _wheel_kernel(d0, d1, d2, r0, r1, v0, v1, v2, w0, w1, w2, *a, out_a, diag_a)
+        _wheel_kernel(d0, d1, d2, r0, r1, v0, v1, v2, w0, w1, w2, *b, out_b, diag_b)
+        return out_a + out_b
+    return force_pair
+
+
 def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
                    settings: WheelRailSettings | None = None) -> WheelRailHandle:
     """Add the two wheels' contact elements of *wheelset* on *rails* (see the module docstring).
 
     ``rails`` is a :class:`trainsim3d.mbs.rails.Rails`; the wheelset is attached to it here
-    (its rail anchor, track masses and irregularity values are created).
+    (its rail anchor, track masses and irregularity values are created). On rigid track both
+    wheels share one connector (their common rail marker is the anchor); on track masses each
+    wheel has its own, between its rail mass and the wheelset.
     """
     settings = settings or WheelRailSettings()
     seat = rails.attach(wheelset)
     wheel_marker = model.body_marker(wheelset.body, (0.0, 0.0, 0.0), JOINT_ROTATION)
     ktab = _table_for(float(table.poisson))
+    args = {side: _kernel_args(side, table, settings, seat, ktab) for side in ("left", "right")}
+    states = {side: _state_function(args[side]) for side in ("left", "right")}
+    shared = settings.shared_connector and seat.rail_marker("left") == seat.rail_marker("right")
+    groups = [("left", "right")] if shared else [("left",), ("right",)]
+    explicit = settings.coupling == "explicit"
     handles = {}
-    for side in ("left", "right"):
-        sign = 1.0 if side == "left" else -1.0
-        vals = table.values[side]
-        if vals.shape[0] != N_COLUMNS:
-            raise InputError("add_wheel_rail: the contact table has the wrong layout")
-        par = settings.parameter_vector(side, table)
-        irr = seat.irregularity(side)
-        work = np.zeros((11, 2))
-        out6 = np.zeros(6)
+    for group in groups:
         held = np.zeros(6)
-        diag = np.zeros(N_DIAG)
-        y_axis, yaw_axis = table.y_m, table.yaw_rad
 
-        def held_force(mbs, t, index, d, rot, v, w, k, c, r0, r1, off, held=held):
+        def held_force(mbs, t, index, d, rot, v, w, *_unused, held=held):
             return held
 
-        def force(mbs, t, index, d, rot, v, w, k, c, r0, r1, off, sign=sign, vals=vals,
-                  par=par, irr=irr, work=work, out6=out6, diag=diag):
-            _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1],
-                          w[2], sign, y_axis, yaw_axis, vals, irr, par, ktab, work, out6, diag)
-            return out6
-
-        def state(mbs, connector, sign=sign, vals=vals, par=par, irr=irr, work=work,
-                  diag=diag, held=held):
-            get = mbs.GetObjectOutput
-            ovt = exu.OutputVariableType
-            d = get(connector, ovt.DisplacementLocal)
-            rot = get(connector, ovt.Rotation)
-            v = get(connector, ovt.VelocityLocal)
-            w = get(connector, ovt.AngularVelocityLocal)
-            scratch = np.zeros(6)
-            _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1],
-                          w[2], sign, y_axis, yaw_axis, vals, irr, par, ktab, work, scratch,
-                          diag)
-            return diag.copy(), scratch
-
-        explicit = settings.coupling == "explicit"
-        connector = model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
-            markerNumbers=[seat.rail_marker(side), wheel_marker],
-            springForceTorqueUserFunction=held_force if explicit else force, visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
-        handles[side] = WheelContactHandle(side=side, _connector=int(connector), _call=state)
+        function = held_force if explicit else _force_function([args[s] for s in group])
+        connector = int(model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
+            markerNumbers=[seat.rail_marker(group[0]), wheel_marker],
+            springForceTorqueUserFunction=function,
+            visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False))))
+        for side in group:
+            handles[side] = WheelContactHandle(side=side, _connector=connector,
+                                               _call=states[side])
         if explicit:
-            def hold(_t_s, state=state, connector=int(connector), held=held):
-                held[:] = state(model.mbs, connector)[1]
+            def hold(_t_s, group=group, connector=connector, held=held):
+                held[:] = sum(states[s](model.mbs, connector)[1] for s in group)
             model.add_pre_step(hold)
     # the table's lateral axis is the contact package's (to the right); margin of one step
     step = float(table.y_m[1] - table.y_m[0])
-    rails.set_lateral_limits(wheelset, -float(table.y_m[-1]) + step, -float(table.y_m[0]) - step)
+    rails.set_lateral_limits(wheelset, -float(table.y_m[-1]) + step,
+                             -float(table.y_m[0]) - step)
     return WheelRailHandle(prefix=f"v{wheelset.vehicle}_ws{wheelset.index}",
                            left=handles["left"], right=handles["right"], _wheelset=wheelset,
                            _rails=rails)
