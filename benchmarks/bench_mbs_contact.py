@@ -115,7 +115,8 @@ def main() -> None:
     cost_row(table, support="rigid", coupling="implicit", duration_s=0.01)  # compile, warm up
     reference = lateral_history(table, coupling="implicit", step_s=1e-4)
     print(f"{'alternative':34s} {'bodies':>6s} {'contacts':>8s} {'conn.':>5s} {'step s':>7s} "
-          f"{'integrator':>10s} {'wall s/s':>8s} {'cpu s/s':>7s} {'contact':>7s} {'calls/step':>10s} "
+          f"{'integrator':>10s} {'wall s/s':>8s} {'cpu s/s':>7s} {'contact':>7s} "
+          f"{'calls/step':>10s} "
           f"{'max dy mm':>9s} {'y(1s) mm':>8s}")
     cases = [("rigid", "implicit", True), ("rigid", "implicit", False),
              ("rigid", "explicit", True), ("moving_rail_mass", "implicit", False),
@@ -138,8 +139,9 @@ def main() -> None:
                 except Exception as exc:
                     acc = f"failed: {str(exc).splitlines()[0][:40]}"
             print(f"{name:34s} {row['bodies']:6d} "
-                  f"{row['contacts']:8d} {row['connectors']:5d} {row['step']:7.0e} {'gen-alpha':>10s} "
-                  f"{row['wall_per_s']:8.3f} {row['cpu_per_s']:7.3f} {row['share']:7.0%} {row['calls_per_step']:10.2f} "
+                  f"{row['contacts']:8d} {row['connectors']:5d} {row['step']:7.0e} "
+                  f"{'gen-alpha':>10s} {row['wall_per_s']:8.3f} {row['cpu_per_s']:7.3f} "
+                  f"{row['share']:7.0%} {row['calls_per_step']:10.2f} "
                   f"{acc}")
     print(f"reference: implicit at 1e-4 s, y(1 s) = {reference[-1] * 1e3:.4f} mm "
           "(free wheelset, 2 mm start offset, 20 m/s)")

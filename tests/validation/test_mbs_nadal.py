@@ -2,9 +2,9 @@
 
 Nadal's single-point flange-climb criterion (Nadal, M. J., "Locomotives a vapeur", Collection
 Encyclopedie Scientifique, Paris, 1908 [recalled]; the form used in Iwnicki (ed.), Handbook of
-Railway Vehicle Dynamics, 2006, chapter on derailment [recalled]): climbing starts when the flanging wheel's
-``Y/Q`` reaches ``(tan d - mu) / (1 + mu tan d)``, ``d`` the largest flange contact angle on the
-climbing path and ``mu`` the friction on the gauge face, when the angle of attack is large
+Railway Vehicle Dynamics, 2006, chapter on derailment [recalled]): climbing starts when the
+flanging wheel's ``Y/Q`` reaches ``(tan d - mu) / (1 + mu tan d)``, ``d`` the largest flange
+contact angle on the climbing path and ``mu`` the friction on the gauge face, when the angle of attack is large
 enough for the lateral creep force to saturate (about 10 mrad and more). At smaller angles of
 attack the creep force is not saturated and a higher ``Y/Q`` is needed (the known trend behind
 angle-of-attack-dependent climb limits, same handbook chapter [recalled]).

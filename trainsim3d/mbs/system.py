@@ -49,7 +49,10 @@ class SolverSettings:
     ``step_s`` is fixed (no adaptive step): the 1-D coupling and the hooks rely on one call per
     step. ``newton_absolute_tolerance`` 1e-4 (Exudyn's scaled residual): with 1e-6 a wheelset
     on Hertz contact and moving rail masses (links of 1e8 N/m) stalled at its residual floor
-    in a state at rest (measured); 1e-4 ran and gave the same wheel loads to 1e-6 relative. ``spectral_radius`` is generalized-alpha's numerical damping at infinite frequency.
+    in a state at rest (measured); 1e-4 ran, and on rigid track both gave the same wheel loads
+    to the 5 digits printed (55.886 kN). ``spectral_radius`` is generalized-alpha's numerical
+    damping at infinite frequency. ``connector_jacobian_numerical`` sets Exudyn's numerical
+    differentiation of connectors (no effect measured on the contact connectors).
     """
 
     step_s: float = 5e-4
@@ -207,7 +210,8 @@ class MbsModel:
         marker = self._rigid_marker(body._object, (0.0, 0.0, 0.0), rot)
         self._mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
             markerNumbers=[ground, marker], stiffness=np.diag(stiffness).tolist(),
-            damping=np.diag(damping).tolist(), visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
+            damping=np.diag(damping).tolist(),
+            visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
 
     @property
     def mbs(self):

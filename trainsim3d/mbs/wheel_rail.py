@@ -40,8 +40,36 @@ centre relative to the rail marker, with the rail's irregularity ``(dl, du)`` at
 Outputs per wheel: ``Q`` and ``Y`` are the components of ``F`` along ``u`` and ``l`` (the
 track frame at the wheel: rail force on the wheel, up and left positive).
 
-Measured choice of how contact forces get into Exudyn (12 wheelsets, 24 contacts; see
-``benchmarks/bench_mbs_contact.py``; figures in the table below are filled from its output).
+How contact forces get into Exudyn: measured on 12 free wheelsets (24 contacts, 100 kN per
+axle, 20 m/s, tangent, LM/CHN60), generalized-alpha at 5e-4 s, one thread, exudyn 1.13.6,
+``benchmarks/bench_mbs_contact.py`` on 2026-12-15 with the 2-core machine loaded by other
+users (load average 6-8): wall times are inflated about threefold, CPU times are the figures
+to compare. "calls" = user-function calls per connector per step; "contact" = share of wall
+time in those calls; accuracy = largest lateral difference of a free wheelset (2 mm start
+offset) over 1 s from the same element at a 5 times smaller step (1e-4 s).
+
+=============================================  ======  =====  =======  =======  =====  =======
+alternative                                    bodies  conn.  CPU s/s  wall s/s calls  contact
+=============================================  ======  =====  =======  =======  =====  =======
+implicit, one connector per wheelset, rigid        12     12    0.60     2.05    3.27     46 %
+implicit, one connector per wheel, rigid           12     24    0.73     2.24    2.85     28 %
+explicit (one pre-step evaluation, held), rigid    12     12    0.84*    2.21    1.00      1 %
+implicit per wheel, ``moving_rail_mass``           60     24    2.19     5.72    5.39     23 %
+implicit per wheel, ``zhai_ballasted``             84     24    2.71     8.39    5.83     18 %
+explicit per wheel, ``zhai_ballasted``             84     24   diverged at 0.0055 s
+=============================================  ======  =====  =======  =======  =====  =======
+
+Accuracy: implicit 1.5 um from the 1e-4 s run (y after 1 s -1.1083 against -1.1098 mm);
+explicit (*) is unstable: the lagging lateral contact stiffness let the wheelset's lateral mode
+grow until it left the table at 0.064 s. Chosen: implicit, one connector per wheelset on rigid
+track and one per wheel on track masses. Not measured: a built-in connector whose stiffness is
+updated in the pre-step with creep explicit (with a user function the connector's stiffness
+and damping matrices only reach the function as arguments: Newton's iterations were the same
+for 0, 2e8 and 1.1e9 N/m), and a generic ODE2 object with all contacts in one call (the
+likely next step: Exudyn's conversion of the connector arguments, about 5 us per call by
+profile, costs more than the kernel, about 2.3 us). Track masses cost more through more Newton
+iterations (5-6 calls per step) and their stiff links; a Jacobian update every step (Exudyn's
+``modifiedNewtonJacUpdatePerStep``) made it worse (16 calls per step on rigid track) or failed.
 
 References
 ----------
