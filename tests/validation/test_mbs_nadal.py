@@ -23,6 +23,7 @@ from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.system import MbsModel
 from trainsim3d.mbs.wheel_rail import JOINT_ROTATION, add_wheel_rail, rail_friction
 from trainsim3d.mbs.wheelset import add_wheelset
+from trainsim3d.metrics import nadal_limit
 from trainsim3d.track import load_route
 
 LOAD_N = 100e3
@@ -86,8 +87,7 @@ def _nadal_limit(geometry, angle_of_attack_rad, mu):
                           .left[0].contact_angle_rad)
         except ValueError:
             break
-    d = max(angles)
-    return (math.tan(d) - mu) / (1.0 + mu * math.tan(d))
+    return float(nadal_limit(max(angles), mu))
 
 
 def test_climb_starts_at_nadal_limit_and_later_at_small_angle_of_attack(geometry, table):

@@ -3,14 +3,18 @@
 Modules: :mod:`~trainsim3d.mbs.system` (the model, solver settings, hooks, divergence checks),
 :mod:`~trainsim3d.mbs.placement` (bodies placed in the track frame),
 :mod:`~trainsim3d.mbs.wheelset` (the wheelset body), :mod:`~trainsim3d.mbs.scene`
-(body shapes for the GLB and PNG pictures). Builders return frozen handles; Exudyn
+(body shapes for the GLB and PNG pictures), :mod:`~trainsim3d.mbs.contact_table` (the
+contact package's search sampled for time integration), :mod:`~trainsim3d.mbs.wheel_rail`
+(the wheel-rail contact element and its outputs), :mod:`~trainsim3d.mbs.rails` (rails following
+the alignment, irregularities, track masses). Builders return frozen handles; Exudyn
 object, node and marker indices never leave this package.
 
 Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's machines):
 
 - rotation-vector (Lie group) nodes with generalized-alpha: about 3.5x faster than Euler
   parameters; Newton tolerances 1e-6 are needed with them (the defaults stalled near zero
-  residual), answers unchanged to 1e-5;
+  residual), answers unchanged to 1e-5; the absolute tolerance is 1e-4 since track masses
+  stalled at 1e-6 (:class:`~trainsim3d.mbs.system.SolverSettings`);
 - the sparse linear solver (EigenSparse): about 2x faster than the dense default;
 - one thread: two threads with Python user functions gave non-deterministic results;
 - fixed step 5e-4 s, spectral radius 0.8; explicit integrators beyond about 3e-4 s returned NaN
