@@ -2,9 +2,9 @@
 
 Nadal's single-point flange-climb criterion (Nadal, M. J., "Locomotives a vapeur", Collection
 Encyclopedie Scientifique, Paris, 1908 [recalled]; the form used in Iwnicki (ed.), Handbook of
-Railway Vehicle Dynamics, 2006, chapter on derailment [recalled]): climbing starts when the flanging wheel's
-``Y/Q`` reaches ``(tan d - mu) / (1 + mu tan d)``, ``d`` the largest flange contact angle on the
-climbing path and ``mu`` the friction on the gauge face, when the angle of attack is large
+Railway Vehicle Dynamics, 2006, chapter on derailment [recalled]): climbing starts when the
+flanging wheel's ``Y/Q`` reaches ``(tan d - mu) / (1 + mu tan d)``, ``d`` the largest flange
+contact angle on the climbing path and ``mu`` the friction on the gauge face, when the angle of attack is large
 enough for the lateral creep force to saturate (about 10 mrad and more). At smaller angles of
 attack the creep force is not saturated and a higher ``Y/Q`` is needed (the known trend behind
 angle-of-attack-dependent climb limits, same handbook chapter [recalled]).
@@ -23,6 +23,7 @@ from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.system import MbsModel
 from trainsim3d.mbs.wheel_rail import JOINT_ROTATION, add_wheel_rail, rail_friction
 from trainsim3d.mbs.wheelset import add_wheelset
+from trainsim3d.metrics import nadal_limit
 from trainsim3d.track import load_route
 
 LOAD_N = 100e3
@@ -86,8 +87,7 @@ def _nadal_limit(geometry, angle_of_attack_rad, mu):
                           .left[0].contact_angle_rad)
         except ValueError:
             break
-    d = max(angles)
-    return (math.tan(d) - mu) / (1.0 + mu * math.tan(d))
+    return float(nadal_limit(max(angles), mu))
 
 
 def test_climb_starts_at_nadal_limit_and_later_at_small_angle_of_attack(geometry, table):
