@@ -13,12 +13,13 @@ Equilibrium before the run: a dynamic settle. The model starts from the build po
 spring unstrained, wheels on the rails without load) at the start speed, every body already
 in steady curving (:func:`set_curving_velocities`), and runs ``settle_s`` with the speed held.
 The drop onto the springs (about 45 mm of load-spring travel for a loaded C80) is barely
-damped by the wedges alone (measured: +-30 mm bounce left after 1 s), so during the settle
-every vehicle body except the wheelsets gets a temporary vertical damper to ground,
-``c = 2 omega_s m`` with ``omega_s = 2 pi 2 Hz`` (critical for a 2 Hz bounce), acting on the
-global vertical velocity only (the forward motion is not braked); it is held for the first half
-of the settle, faded to zero by 80 % of it and then switched off, so the last fifth of the
-settle and the whole run see the undisturbed model. Measured on a loaded C80 on tangent track
+damped by the wedges alone (measured: +-30 mm bounce left after 1 s), and a curved start
+leaves the bodies swaying laterally and in roll (measured: sum of Y swinging between 75 % and
+125 % of its steady value 1.5 s into a run on R 400 m), so during the settle every vehicle body
+except the wheelsets gets temporary dampers against its lateral, vertical and roll motion in
+the track frame (:class:`SettleDampers`; the forward motion and yaw are not touched); they act
+fully for the first half of the settle, fade to zero by 80 % of it and are then off, so the
+last fifth of the settle and the whole run see the undisturbed model. Measured on a loaded C80 on tangent track
 at 60 km/h: wheel loads sum to 981.15 kN against its 981.0 kN weight after a 1 s settle.
 
 Exudyn's static solver (Newton with the mass-proportional stabiliser, gravity in 10, 20 or 50
@@ -52,8 +53,9 @@ from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
 from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.scene import Scene
-from trainsim3d.mbs.speed_control import (SpeedController, add_point_force,
-                                          attach_speed_controller, pi_gains)
+from trainsim3d.mbs.speed_control import (SpeedController, add_point_force, add_point_torque,
+                                          attach_speed_controller, pi_gains, set_point_force,
+                                          set_point_torque)
 from trainsim3d.mbs.system import MbsModel, SolverSettings
 from trainsim3d.mbs.wagon import WagonHandle, add_wagon
 from trainsim3d.mbs.wheel_rail import (RailFriction, WheelRailHandle, WheelRailSettings,
@@ -63,8 +65,11 @@ from trainsim3d.params.track3d import Track3dSettings
 from trainsim3d.track import Alignment, TrackIrregularity, fra_irregularity
 from trainsim3d.track import read_measured_irregularity
 
-SETTLE_DAMPING_OMEGA_RADPS = 2.0 * math.pi * 2.0
-"""Settle dampers: c = 2 omega m, critical for a 2 Hz bounce of each body on its springs."""
+SETTLE_DAMPING_OMEGA_RADPS = 2.0 * math.pi * 1.0
+"""Settle dampers: c = 2 omega m, critical damping of a 1 Hz mode (the car body's lower sway
+is 0.89 Hz, its bounce about 2 Hz: damping ratio 0.5 there)."""
+SETTLE_FRAME_EVERY = 10
+"""Steps between refreshes of the track frames at the settle dampers."""
 SETTLE_DAMPING_HOLD = 0.5
 SETTLE_DAMPING_OFF = 0.8
 """Settle dampers act fully up to this share of the settle, fade out linearly until OFF."""
@@ -250,11 +255,13 @@ def project_on_route(alignment: Alignment, position_m: np.ndarray, *, s_guess_m:
 
 def set_curving_velocities(model: MbsModel, alignment: Alignment, *, speed_mps: float,
                            s_guess_m: float) -> None:
-    """Start every body in steady curving: add the yaw rate ``V kappa(s)`` about the track's
-    up axis ``u(s)`` at the body's route position to the angular velocity the builders set
-    (forward speed and wheel spin). Without it the bodies start with no yaw rate and the
-    wheelsets run into the outer flange within 0.3 s of a curved start (measured: 9 mm, the
-    flange, at 39 and 72 km/h on R 400 m).
+    """Start every body in steady curving: make the component of its angular velocity along
+    the track's up axis ``u(s)`` at its route position equal to the yaw rate ``V kappa(s)``,
+    keeping the rest of what the builders set (wheel spin about the axle; the wagon builder
+    sets the yaw rate of car bodies, bolsters and side frames itself, the wheelset builder and
+    the track masses do not). Without it the wheelsets start with no yaw rate and run into the
+    outer flange within 0.3 s of a curved start (measured: 9 mm, the flange, at 39 and
+    72 km/h on R 400 m).
 
     Rotation-vector nodes keep the angular velocity in body axes (measured: a body rotated
     by R with a global angular velocity w holds R^T w), so ``R^T V kappa u`` is added there.
@@ -273,28 +280,47 @@ def set_curving_velocities(model: MbsModel, alignment: Alignment, *, speed_mps: 
             continue
         up = np.asarray(alignment.frame(s)[2], dtype=float)
         idx = model.mbs.GetNodeODE2Index(body._node)
-        v[idx + 3:idx + 6] += model.rotation(body).T @ (speed_mps * kappa * up)
+        rot = model.rotation(body)
+        missing = speed_mps * kappa - float(np.dot(rot @ v[idx + 3:idx + 6], up))
+        v[idx + 3:idx + 6] += rot.T @ (missing * up)
     for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
         sd.SetODE2Coordinates_t(v.tolist(), configuration=config)
 
 
 class SettleDampers:
-    """Temporary vertical dampers from vehicle bodies to ground during the settle."""
+    """Temporary dampers on the vehicle bodies during the settle (explicit pre-step loads).
 
-    def __init__(self, model: MbsModel, bodies, *, settle_s: float) -> None:
-        import exudyn.itemInterface as eii
+    Per body, against its velocity along the track's lateral and up axes and its roll rate
+    about the tangent (the motions the drop onto the springs and a curved start excite):
 
+        F = -f(t) c (v.l l + v.u u),    M = -f(t) c_r (w.t) t,
+        c = 2 omega_s m,   c_r = 2 omega_s m (1 m)^2,   omega_s = 2 pi 1 Hz,
+
+    (critical damping of a 1 Hz mode; the roll term for a radius of gyration of 1 m; measured
+    on a C80 started on R 400 m at 39 km/h: with omega_s = 2 pi 2 Hz the overdamped lower
+    sway (0.89 Hz) had not reached its lean when released, leaving sum(Y) swinging +-14 %;
+    with 2 pi 1 Hz +-4 % at the end of a 1.5 s settle, +-1 % 0.3 s later). The
+    forward motion and the yaw are not touched. ``f`` is 1 for the first half of the settle,
+    falls linearly to 0 at 80 % of it and stays 0. Applied from the state at the start of each
+    step (one step late): the explicit update is stable while ``c dt / m = 2 omega_s dt`` is
+    far below 2 (0.013 at 5e-4 s). The track frame at each body is refreshed every
+    :data:`SETTLE_FRAME_EVERY` steps from the lead's route position and the body's offset
+    along the route (the frame turns by kappa V dt per step, 3e-5 rad on a 300 m curve).
+    """
+
+    def __init__(self, model: MbsModel, alignment: Alignment, bodies, *, offsets_m,
+                 lead_s, settle_s: float) -> None:
         self.model = model
+        self.alignment = alignment
+        self.bodies = list(bodies)
+        self.offsets_m = np.asarray(offsets_m, dtype=float)
+        self.lead_s = lead_s
         self.settle_s = float(settle_s)
-        self._items = []
-        for body in bodies:
-            c = 2.0 * SETTLE_DAMPING_OMEGA_RADPS * body.mass_kg
-            ground = model.ground_marker(model.position(body))
-            marker = model.body_marker(body)
-            obj = model.mbs.AddObject(eii.ObjectConnectorCartesianSpringDamper(
-                markerNumbers=[ground, marker], stiffness=[0.0, 0.0, 0.0],
-                damping=[0.0, 0.0, c]))
-            self._items.append((int(obj), c))
+        self._force = [add_point_force(model, b) for b in self.bodies]
+        self._torque = [add_point_torque(model, b) for b in self.bodies]
+        self._c = np.array([2.0 * SETTLE_DAMPING_OMEGA_RADPS * b.mass_kg for b in self.bodies])
+        self._steps = 0
+        self._frames = None
         self._off = False
         model.add_pre_step(self._update)
 
@@ -311,12 +337,26 @@ class SettleDampers:
         if self._off:
             return
         f = self.factor(t_s)
-        for obj, c in self._items:
-            if f == 0.0:
-                self.model.mbs.SetObjectParameter(obj, "activeConnector", False)
-            else:
-                self.model.mbs.SetObjectParameter(obj, "damping", [0.0, 0.0, f * c])
-        self._off = f == 0.0
+        model = self.model
+        if f == 0.0:
+            for force, torque in zip(self._force, self._torque):
+                set_point_force(model, force, (0.0, 0.0, 0.0))
+                set_point_torque(model, torque, (0.0, 0.0, 0.0))
+            self._off = True
+            return
+        if self._steps % SETTLE_FRAME_EVERY == 0:
+            s = np.clip(self.lead_s() + self.offsets_m, self.alignment.start_m,
+                        self.alignment.end_m)
+            self._frames = [np.atleast_2d(v) for v in self.alignment.frame(s)]
+        self._steps += 1
+        t, l, u = self._frames
+        for k, body in enumerate(self.bodies):
+            v = model.velocity(body)
+            w = model.angular_velocity(body)
+            c = f * self._c[k]
+            force = -c * (np.dot(v, l[k]) * l[k] + np.dot(v, u[k]) * u[k])
+            set_point_force(model, self._force[k], force)
+            set_point_torque(model, self._torque[k], -c * np.dot(w, t[k]) * t[k])
 
 
 def _tangent_at(alignment: Alignment, rails: Rails, wheelset) -> np.ndarray:
@@ -332,23 +372,6 @@ def _vehicle_bodies(wagon: WagonHandle):
         out.append(bogie.bolster)
         out.extend(bogie.side_frames)
     return out
-
-
-def _add_shapes(scene: Scene, wagon: WagonHandle) -> None:
-    data = wagon.data
-    half_length = data.body.draft_key_x_m
-    body_height = max(0.5, 2.0 * (data.body.cg_height_m - data.centre_plate.height_m))
-    scene.add_box(wagon.body, (2.0 * half_length, 3.0, body_height),
-                  offset_m=(0.0, 0.0, data.centre_plate.height_m - data.body.cg_height_m
-                            + 0.5 * body_height), color=(170, 70, 50, 255))
-    for bogie in wagon.bogies:
-        scene.add_box(bogie.bolster, (0.4, 2.4, 0.3), color=(60, 60, 70, 255))
-        for frame in bogie.side_frames:
-            scene.add_box(frame, (data.bogie.wheelbase_m + 0.6, 0.2, 0.35),
-                          color=(70, 70, 80, 255))
-    for ws in wagon.wheelsets:
-        scene.add_wheelset_shape(ws.body, radius_m=ws.radius_m,
-                                 half_spacing_m=ws.contact_half_spacing_m)
 
 
 def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
@@ -384,7 +407,9 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     centres = [lead_s]
     for front, rear in zip(vehicles, vehicles[1:]):
         centres.append(centres[-1] - 0.5 * (front.length_m + rear.length_m))
-    wagons = [add_wagon(model, alignment, v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps)
+    scene = Scene()
+    wagons = [add_wagon(model, alignment, v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps,
+                        scene=scene)
               for k, (v, s) in enumerate(zip(vehicles, centres), start=1)]
     span = (centres[-1] - vehicles[-1].length_m, float(start_s_m) + 2000.0)
     irregularity = track_irregularity(settings, start_m=max(alignment.start_m, span[0] - 50.0),
@@ -409,16 +434,16 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
             rear_point_m=rear.draft_key_point_m("front"),
             stiffness_n_per_m=settings.join_stiffness_n_per_m,
             damping_ns_per_m=settings.join_damping_ns_per_m))
-    scene = Scene()
-    for wagon in wagons:
-        _add_shapes(scene, wagon)
     consist = Consist3d(model=model, alignment=alignment, wagons=wagons, contacts=contacts,
                         joins=joins, rails=rails, controller=None, scene=scene,
                         settle_s=settings.settle_s, start_s_m=lead_s, speed_mps=speed_mps)
     model.add_pre_step(consist._track_lead)
     if settings.settle_s > 0.0:
-        SettleDampers(model, [b for w in wagons for b in _vehicle_bodies(w)],
-                      settle_s=settings.settle_s)
+        bodies = [b for w in wagons for b in _vehicle_bodies(w)]
+        offsets = [project_on_route(alignment, model.position(b), s_guess_m=lead_s) - lead_s
+                   for b in bodies]
+        SettleDampers(model, alignment, bodies, offsets_m=offsets,
+                      lead_s=consist.lead_route_position_m, settle_s=settings.settle_s)
     if settings.speed_control:
         gains = pi_gains(consist.mass_kg,
                          natural_frequency_radps=settings.speed_control_frequency_radps,

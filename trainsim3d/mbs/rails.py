@@ -230,7 +230,7 @@ class Rails:
                                                        JOINT_ROTATION)
                 bodies.extend([contact_body, *more])
                 nodes[side] = contact_body._node
-        irr = {side: np.zeros(5) for side in SIDES}
+        irr = {side: np.zeros(6) for side in SIDES}
         if not isinstance(self.support, RigidTrack):
             for side in SIDES:
                 irr[side][4] = float(speed @ rot[:, 0])
@@ -377,7 +377,17 @@ class Rails:
             mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
-        if not isinstance(self.support, RigidTrack):
+        if isinstance(self.support, RigidTrack):
+            # the ground anchor does not turn with the track: the contact element subtracts
+            # the track frame's yaw rate V kappa (about u) from the wheelset's angular velocity
+            qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
+            kappa = np.atleast_1d(self.alignment.curvature(self._s))
+            for k, seat in enumerate(self._seats):
+                idx = mbs.GetNodeODE2Index(self._nodes[k])
+                rate = float(qt[idx:idx + 3] @ self._frames[k][:, 0]) * float(kappa[k])
+                for side in SIDES:
+                    seat.irregularity(side)[5] = rate
+        else:
             qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
             for k, seat in enumerate(self._seats):
                 for side, node in seat._contact_nodes.items():

@@ -126,6 +126,27 @@ def set_point_force(model: MbsModel, force: PointForce, force_n: np.ndarray) -> 
     model.mbs.SetLoadParameter(force._load, "loadVector", [float(v) for v in force_n])
 
 
+@dataclass(frozen=True)
+class PointTorque:
+    """A global torque applied to a body, set each step (mbs/ only: holds a load index)."""
+
+    body: BodyHandle
+    _load: int
+
+
+def add_point_torque(model: MbsModel, body: BodyHandle) -> PointTorque:
+    """A torque load on *body*, initially zero; set it with :func:`set_point_torque`."""
+    marker = model.body_marker(body)
+    load = model.mbs.AddLoad(eii.LoadTorqueVector(markerNumber=marker,
+                                                  loadVector=[0.0, 0.0, 0.0]))
+    return PointTorque(body=body, _load=int(load))
+
+
+def set_point_torque(model: MbsModel, torque: PointTorque, torque_nm: np.ndarray) -> None:
+    """Set the global torque vector (N m) of *torque* for the coming step."""
+    model.mbs.SetLoadParameter(torque._load, "loadVector", [float(v) for v in torque_nm])
+
+
 def attach_speed_controller(model: MbsModel, controller: SpeedController, *,
                             lead_body: BodyHandle, tangent: Callable[[], np.ndarray],
                             front: PointForce, rear: PointForce,

@@ -230,10 +230,12 @@ def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_s
     ``(u, t, l)``, the values Exudyn applies with a minus sign to the wheelset) and ``diag``.
 
     ``irr`` = rail lateral and vertical offset and their slopes along the track at the anchor,
-    and the forward speed of the rail's track mass;
+    the forward speed of the rail's track mass, and the yaw rate of the track frame that a
+    ground anchor does not have (``V kappa``, 0 under track masses, which turn with it);
     ``par`` = (v_min, mu_top, mu_gauge, chi, G, nu, k_a, k_s, A, B, fastsim n, law code).
     """
     s = side_sign
+    w_u = w_u - irr[5]  # angular velocity relative to the track frame (rigid anchors)
     dl = irr[0] + irr[2] * d_t
     du = irr[1] + irr[3] * d_t
     y_geo = -(d_l - dl)
