@@ -48,28 +48,34 @@ def _run(route_name, speed_kmh, start_m, *, settle_s, duration_s, vehicle="c80")
 
 
 # (route, speed): cant 100 mm on rails 1.5 m apart, g sin(phi) = 0.654 m/s^2.
-# R 400 m: 39 km/h -> V^2/R = 0.293, excess 0.36 m/s^2; 72 km/h -> 1.000, deficiency 0.35.
-# R 300 m (right curve): 34 km/h -> 0.297, excess 0.36; 62 km/h -> 0.989, deficiency 0.34.
-CASES = [("curve_r400_h100_l80", 39.0, 480.0), ("curve_r400_h100_l80", 72.0, 480.0),
-         ("curve_r300", 34.0, 520.0), ("curve_r300", 62.0, 520.0)]
+# R 400 m (left curve): 39 km/h -> V^2/R = 0.293, excess 0.36 m/s^2; 72 km/h -> 1.000,
+# deficiency 0.35. R 300 m (right curve): 34 km/h -> 0.297, excess 0.36; 62 km/h -> 0.989,
+# deficiency 0.34. One excess and one deficiency case on different curves run by default
+# (about 30 s each), the other two in the slow suite.
+CASES = [
+    pytest.param("curve_r400_h100_l80", 39.0, 480.0, id="R400-excess-39kmh"),
+    pytest.param("curve_r300", 62.0, 520.0, id="R300-deficiency-62kmh"),
+    pytest.param("curve_r400_h100_l80", 72.0, 480.0, id="R400-deficiency-72kmh",
+                 marks=pytest.mark.slow),
+    pytest.param("curve_r300", 34.0, 520.0, id="R300-excess-34kmh", marks=pytest.mark.slow),
+]
 
 
-@pytest.mark.parametrize("route_name,speed_kmh,start_m", CASES,
-                         ids=[f"{r}-{v:g}kmh" for r, v, _ in CASES])
+@pytest.mark.parametrize("route_name,speed_kmh,start_m", CASES)
 def test_quasi_static_curving_lateral_balance(route_name, speed_kmh, start_m):
     """One loaded C80 started in the circular part of a canted curve, in steady curving after
     the settle: sum of Y over the 8 wheels against m (V^2/R cos(phi) - g sin(phi))."""
-    route, consist, h = _run(route_name, speed_kmh, start_m, settle_s=1.5, duration_s=0.5)
+    route, consist, h = _run(route_name, speed_kmh, start_m, settle_s=1.5, duration_s=0.9)
+    window = h["time_s"] >= 0.1 - 1e-9
     expected = unbalanced_lateral_force_n(route, h["distance_m"], mass_kg=consist.mass_kg,
-                                          speed_mps=h["v1_speed_kmh"] / 3.6)
+                                          speed_mps=h["v1_speed_kmh"] / 3.6)[window]
     assert abs(expected.mean()) > 0.3 * consist.mass_kg  # at least 0.3 m/s^2 unbalanced
-    total_y = 1e3 * sum(h[k] for k in h if k.endswith("_Y_kN"))
-    # 3 %: the balance is exact for the whole vehicle in steady motion; what is left after the
-    # settle is the bodies' lateral and roll oscillation on the suspension, whose inertia
-    # forces average out over the 0.5 s window to a few tenths of a percent of the body weight
-    # times the residual amplitude; and the speed controller's end forces along the tangents
-    # at the end axles, which carry a lateral share of at most (a/R) of the few kN of curve
-    # resistance (below 0.1 % of the expected force).
+    total_y = 1e3 * sum(h[k] for k in h if k.endswith("_Y_kN"))[window]
+    # 3 %: the balance is exact for the whole vehicle in steady motion. What the settle leaves
+    # is the car body's lower sway (about 0.9 Hz) at a few percent of the balance (measured:
+    # +-4 % on R 300 m at 62 km/h); over the 0.8 s window, about one period, its inertia force
+    # averages to about 1 %. The speed controller's end forces act along the tangents at the
+    # end axles, so their lateral share is below 0.1 % of the expected force.
     assert total_y.mean() == pytest.approx(expected.mean(), rel=0.03)
     # the speed is held (the PI controller): within 0.1 km/h of the start speed
     assert np.all(np.abs(h["v1_speed_kmh"] - speed_kmh) < 0.1)

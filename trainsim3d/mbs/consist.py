@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -153,13 +153,19 @@ class Consist3d:
         return self._lead_s
 
     def _track_lead(self, _t_s: float) -> None:
-        p = self.model.position(self.wagons[0].body)
-        s = self._lead_s
-        for _ in range(2):  # projection onto the centre line: s <- s + (p - c(s)) . t(s)
-            c = np.asarray(self.alignment.position(s), dtype=float)
-            t = np.asarray(self.alignment.frame(s)[0], dtype=float)
-            s = s + float(np.dot(p - c, t))
-        self._lead_s = s
+        """The lead body's route position: the mean of its first and last wheelsets' (the
+        rails project those once per step; the wheelsets sit symmetrically about the body
+        centre, so the mean differs from the body's own projection by the curve's sagitta
+        effect on the lateral offsets, below a millimetre)."""
+        first, last = self.wagons[0].wheelsets[0], self.wagons[0].wheelsets[-1]
+        self._lead_s = 0.5 * (self.rails.route_position_m(first)
+                              + self.rails.route_position_m(last))
+
+    def lead_tangent(self) -> np.ndarray:
+        """Unit track tangent at the lead body (mean of its end wheelsets' track frames)."""
+        first, last = self.wagons[0].wheelsets[0], self.wagons[0].wheelsets[-1]
+        t = self.rails.track_frame(first)[:, 0] + self.rails.track_frame(last)[:, 0]
+        return t / np.linalg.norm(t)
 
     def _sample(self, t_s: float) -> dict[str, float]:
         model = self.model
@@ -168,8 +174,7 @@ class Consist3d:
             out.update(contact.sample(model))
         for wagon in self.wagons:
             out.update(wagon.sample(model))
-            t = np.asarray(self.alignment.frame(self.rails.route_position_m(
-                wagon.wheelsets[0]))[0], dtype=float)
+            t = self.rails.track_frame(wagon.wheelsets[0])[:, 0]
             out[f"v{wagon.vehicle}_speed_kmh"] = 3.6 * float(np.dot(
                 model.velocity(wagon.body), t))
         for k, join in enumerate(self.joins, start=1):
@@ -230,6 +235,29 @@ class Consist3d:
         if not rows:
             raise InputError("3-D run: no samples after the settle")
         return {key: np.array([r[key] for r in rows]) for key in rows[0]}
+
+    def time_contacts(self) -> Callable[[], tuple[int, float]]:
+        """Wrap every contact element's user function with a timer (for benchmarks).
+
+        Returns a function giving ``(calls, seconds)`` spent inside them so far. The timer adds
+        two ``perf_counter`` calls per evaluation (about 0.1 us against the element's few us).
+        """
+        calls, spent = [0], [0.0]
+        connectors = sorted({wheel._connector for c in self.contacts
+                             for wheel in (c.left, c.right)})
+        mbs = self.model.mbs
+        for connector in connectors:
+            fn = mbs.GetObjectParameter(connector, "springForceTorqueUserFunction")["function"]
+
+            def timed(*args, fn=fn):
+                t0 = time.perf_counter()
+                out = fn(*args)
+                spent[0] += time.perf_counter() - t0
+                calls[0] += 1
+                return out
+
+            mbs.SetObjectParameter(connector, "springForceTorqueUserFunction", timed)
+        return lambda: (calls[0], spent[0])
 
     def meshes(self):
         """Body shapes at the current pose (for :mod:`trainsim3d.report.scene3d`)."""
@@ -359,12 +387,6 @@ class SettleDampers:
             set_point_torque(model, self._torque[k], -c * np.dot(w, t[k]) * t[k])
 
 
-def _tangent_at(alignment: Alignment, rails: Rails, wheelset) -> np.ndarray:
-    """Track tangent at a wheelset's current route position (end draft keys: the end axle's,
-    a few decimetres away, 0.001 rad on a 300 m curve)."""
-    return np.asarray(alignment.frame(rails.route_position_m(wheelset))[0], dtype=float)
-
-
 def _vehicle_bodies(wagon: WagonHandle):
     """Car body, bolsters and side frames (the sprung and semi-sprung bodies)."""
     out = [wagon.body]
@@ -452,10 +474,9 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
         front = add_point_force(model, wagons[0].body, wagons[0].draft_key_point_m("front"))
         rear = add_point_force(model, wagons[-1].body, wagons[-1].draft_key_point_m("rear"))
         attach_speed_controller(
-            model, controller, lead_body=wagons[0].body,
-            tangent=lambda: np.asarray(alignment.frame(consist.lead_route_position_m())[0]),
+            model, controller, lead_body=wagons[0].body, tangent=consist.lead_tangent,
             front=front, rear=rear,
-            front_tangent=lambda: _tangent_at(alignment, rails, wagons[0].wheelsets[0]),
-            rear_tangent=lambda: _tangent_at(alignment, rails, wagons[-1].wheelsets[-1]))
+            front_tangent=lambda: rails.track_frame(wagons[0].wheelsets[0])[:, 0],
+            rear_tangent=lambda: rails.track_frame(wagons[-1].wheelsets[-1])[:, 0])
         consist.controller = controller
     return consist

@@ -437,3 +437,8 @@ class Rails:
         """Current route position of a wheelset's anchor (m)."""
         slot = next(k for k, w in enumerate(self._wheelsets) if w is wheelset)
         return float(self._s[slot])
+
+    def track_frame(self, wheelset) -> np.ndarray:
+        """Current track frame at a wheelset's anchor: columns tangent, lateral, up (global)."""
+        slot = next(k for k, w in enumerate(self._wheelsets) if w is wheelset)
+        return self._frames[slot].copy()
