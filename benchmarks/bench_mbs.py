@@ -52,8 +52,10 @@ def main() -> int:
     contact_time = consist.time_contacts()
     simulated = args.settle + args.duration
     t1 = time.perf_counter()
+    c1 = time.process_time()
     histories = consist.run(args.duration, output_interval_s=settings.output_interval_s)
     wall = time.perf_counter() - t1
+    cpu = time.process_time() - c1
     calls, in_contact = contact_time()
     vehicle_bodies = sum(1 for name in consist.model.bodies if "_rail" not in name
                          and "sleeper" not in name and "ballast" not in name)
@@ -68,7 +70,9 @@ def main() -> int:
         ("simulated", f"{simulated:g} s ({args.settle:g} s settle + {args.duration:g} s run)"),
         ("build", f"{built:.1f} s (contact table cached after the first build)"),
         ("wall per simulated second", f"{wall / simulated:.2f} s (limit 2, target 1)"),
-        ("share in contact user functions", f"{in_contact / wall:.0%} ({calls} calls, "
+        ("CPU per simulated second", f"{cpu / simulated:.2f} s (this process; the wall time "
+         "above includes waiting for a core on a loaded machine)"),
+        ("share in contact user functions", f"{in_contact / wall:.0%} of wall ({calls} calls, "
          f"{1e6 * in_contact / max(calls, 1):.1f} us each)"),
         ("final speed", f"{histories['v1_speed_kmh'][-1]:.2f} km/h"),
         ("load average (1 min)", f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"),

@@ -9,18 +9,18 @@ longitudinal spring-dampers of :mod:`trainsim3d.mbs.joins` (until the 3-D couple
 holds the start speed with the PI controller of :mod:`trainsim3d.mbs.speed_control` acting at
 the end draft keys.
 
-Equilibrium before the run: a dynamic settle. The model starts from the build pose (every
-spring unstrained, wheels on the rails without load) at the start speed, every body already
-in steady curving (:func:`set_curving_velocities`), and runs ``settle_s`` with the speed held.
-The drop onto the springs (about 45 mm of load-spring travel for a loaded C80) is barely
-damped by the wedges alone (measured: +-30 mm bounce left after 1 s), and a curved start
-leaves the bodies swaying laterally and in roll (measured: sum of Y swinging between 75 % and
-125 % of its steady value 1.5 s into a run on R 400 m), so during the settle every vehicle body
-except the wheelsets gets temporary dampers against its lateral, vertical and roll motion in
-the track frame (:class:`SettleDampers`; the forward motion and yaw are not touched); they act
-fully for the first half of the settle, fade to zero by 80 % of it and are then off, so the
-last fifth of the settle and the whole run see the undisturbed model. Measured on a loaded C80 on tangent track
-at 60 km/h: wheel loads sum to 981.15 kN against its 981.0 kN weight after a 1 s settle.
+Equilibrium before the run: a dynamic settle. The model starts from the build pose (every spring
+unstrained, wheels on the rails without load) at the start speed, every body already in steady
+curving (:func:`set_curving_velocities`), and runs ``settle_s`` with the speed held. The drop
+onto the springs (about 45 mm of load-spring travel for a loaded C80) is barely damped by the
+wedges alone (measured: +-30 mm bounce left after 1 s), and a curved start leaves the bodies
+swaying laterally and in roll (measured: sum of Y swinging between 75 % and 125 % of its steady
+value 1.5 s into a run on R 400 m), so during the settle every vehicle body except the wheelsets
+gets temporary dampers against its lateral, vertical and roll motion in the track frame
+(:class:`SettleDampers`; the forward motion and yaw are not touched); they act fully for the
+first half of the settle, fade to zero by 80 % of it and are then off, so the last fifth of the
+settle and the whole run see the undisturbed model. Measured on a loaded C80 on tangent track at
+60 km/h: wheel loads sum to 981.15 kN against its 981.0 kN weight after a 1 s settle.
 
 Exudyn's static solver (Newton with the mass-proportional stabiliser, gravity in 10, 20 or 50
 load steps, stabiliser 1-100) diverged in its first load step from the unloaded build pose on
@@ -68,6 +68,12 @@ from trainsim3d.track import read_measured_irregularity
 SETTLE_DAMPING_OMEGA_RADPS = 2.0 * math.pi * 1.0
 """Settle dampers: c = 2 omega m, critical damping of a 1 Hz mode (the car body's lower sway
 is 0.89 Hz, its bounce about 2 Hz: damping ratio 0.5 there)."""
+NEWTON_RELATIVE_TOLERANCE = 1e-4
+"""Newton's relative tolerance for consists (MbsModel's default is 1e-6). Measured on one
+loaded C80 on R 300 m at 60 km/h, 0.3 s from a curved start: 1e-6 took 6.1 Newton iterations
+per step, 1e-4 3.3 (1e-3 1.8, 1e-2 1.2); the outer wheel's Q and Y moved by 0.005 % and 0.03 %
+at 1e-4, 0.05 % and 0.3 % at 1e-3, 0.6 % and 4.5 % at 1e-2. Three C80 on zhai_ballasted track:
+9.4 -> 6.5 CPU s per simulated second."""
 SETTLE_FRAME_EVERY = 10
 """Steps between refreshes of the track frames at the settle dampers."""
 SETTLE_DAMPING_HOLD = 0.5
@@ -423,7 +429,8 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     if abs(ratio - round(ratio)) > 1e-6 * max(1.0, ratio):
         raise InputError(f"{settings.where}: settle_s = {settings.settle_s:g} s is not a whole "
                          f"multiple of output_interval_s = {settings.output_interval_s:g} s")
-    model = MbsModel(settings=SolverSettings(step_s=settings.step_s))
+    model = MbsModel(settings=SolverSettings(step_s=settings.step_s,
+                                             newton_relative_tolerance=NEWTON_RELATIVE_TOLERANCE))
     # the lead body reaches start_s_m after the settle at the start speed
     lead_s = float(start_s_m) - speed_mps * settings.settle_s
     centres = [lead_s]

@@ -28,10 +28,10 @@ Layout (every key optional; defaults in brackets)::
     speed_control_frequency_radps = 1.0   # closed-loop natural frequency of that PI
     speed_control_damping_ratio = 1.0     # closed-loop damping ratio of that PI
 
-Names of track models, profiles and creep laws are checked by
-:func:`check_track3d_names` (against the registries of trainsim3d.track and
-trainsim3d.contact, called by the 3-D runner before building), with the file and key named in
-the error; this module's loader checks types, ranges and combinations. Friction values on the rail head and the gauge face are separate so
+Names of track models, profiles and creep laws are checked by :func:`check_track3d_names`
+(against the registries of trainsim3d.track and trainsim3d.contact, called by the 3-D runner
+before building), with the file and key named in the error; this module's loader checks types,
+ranges and combinations. Friction values on the rail head and the gauge face are separate so
 that dry, wet and lubricated-flange runs can be stated.
 """
 
