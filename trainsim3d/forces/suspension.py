@@ -76,6 +76,21 @@ def regularised_coulomb_force_n(slip_velocity_mps, *, force_limit_n,
     return float(out) if out.ndim == 0 else out
 
 
+def regularised_coulomb_2d_n(velocity_a_mps: float, velocity_b_mps: float, *,
+                             force_limit_n: float,
+                             regularisation_speed_mps: float) -> tuple[float, float]:
+    """Friction force opposing a slip in a plane: ``-F_max v / sqrt(|v|^2 + v_eps^2)`` (N).
+
+    The two components of the slip velocity in, the two of the force out (same axes). A
+    negative ``force_limit_n`` (a contact in tension) is taken as 0.
+    """
+    limit = force_limit_n if force_limit_n > 0.0 else 0.0
+    scale = -limit / math.sqrt(velocity_a_mps * velocity_a_mps
+                               + velocity_b_mps * velocity_b_mps
+                               + regularisation_speed_mps * regularisation_speed_mps)
+    return scale * velocity_a_mps, scale * velocity_b_mps
+
+
 def wedge_column_normal_force_n(control_force_n, *, wedge_angle_rad: float,
                                 column_friction: float, slope_friction: float,
                                 loading: bool) -> float:
@@ -125,8 +140,8 @@ def wedge_friction_force_n(vertical_velocity_mps, control_force_n, *, wedge_angl
     # regularisation band (a jump at v = 0 stalled Newton at the turning points of a bounce)
     s_z = vz / math.sqrt(vz * vz + eps * eps)
     normal = 0.5 * (n_load + n_unload) - 0.5 * (n_load - n_unload) * s_z
-    scale = -column_friction * normal / math.sqrt(vy * vy + vz * vz + eps * eps)
-    return scale * vy, scale * vz
+    return regularised_coulomb_2d_n(vy, vz, force_limit_n=column_friction * normal,
+                                    regularisation_speed_mps=eps)
 
 
 def centre_plate_friction_moment_nm(relative_yaw_rate_radps, *, vertical_force_n,

@@ -41,7 +41,6 @@ adapters, wheelsets; side bearings).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,7 +50,8 @@ import exudyn as exu
 from trainsim3d.errors import InputError
 from trainsim3d.forces.suspension import (centre_plate_clearance_force_n,
                                           centre_plate_friction_moment_nm,
-                                          centre_plate_rocking_moment_nm, side_bearing_force_n)
+                                          centre_plate_rocking_moment_nm,
+                                          regularised_coulomb_2d_n, side_bearing_force_n)
 from trainsim3d.mbs.bogie import SIDES, BogieHandle, add_bogie
 from trainsim3d.mbs.connectors import ConnectorHandle, add_spring_damper, element_force
 from trainsim3d.mbs.placement import track_pose
@@ -136,9 +136,10 @@ def centre_plate_law(wagon: MbsWagon):
         rim_x, rim_y = centre_plate_clearance_force_n(d[0], d[1],
                                                       clearance_m=cp.radial_clearance_m,
                                                       stiffness_n_per_m=cp.rim_stiffness_n_per_m)
-        slip = math.sqrt(v[0] * v[0] + v[1] * v[1] + cp.regularisation_radps ** 2
-                         * cp.radius_m ** 2)
-        friction = cp.friction * vertical / slip
+        # sliding on the plate, regularised over the rim speed of the yaw regularisation
+        fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=cp.friction * vertical,
+                                          regularisation_speed_mps=cp.regularisation_radps
+                                          * cp.radius_m)
         rocking = dict(vertical_force_n=vertical, radius_m=cp.radius_m,
                        tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
         roll = centre_plate_rocking_moment_nm(phi[0], **rocking)
@@ -147,8 +148,7 @@ def centre_plate_law(wagon: MbsWagon):
                                               radius_m=cp.radius_m, friction=cp.friction,
                                               regularisation_radps=cp.regularisation_radps)
         # spring convention: the body (marker 1) receives minus the returned force and torque
-        return (-rim_x + friction * v[0], -rim_y + friction * v[1], -vertical,
-                -roll, -pitch, -yaw)
+        return (-rim_x - fx, -rim_y - fy, -vertical, -roll, -pitch, -yaw)
     return law
 
 
@@ -159,9 +159,9 @@ def side_bearing_law(wagon: MbsWagon):
     def law(d, phi, v, omega):
         force = side_bearing_force_n(-d[2], preload_n=sb.preload_n,
                                      stiffness_n_per_m=sb.stiffness_n_per_m)
-        scale = sb.friction * force / math.sqrt(v[0] * v[0] + v[1] * v[1]
-                                                + sb.regularisation_speed_mps ** 2)
-        return (scale * v[0], scale * v[1], -force, 0.0, 0.0, 0.0)
+        fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=sb.friction * force,
+                                          regularisation_speed_mps=sb.regularisation_speed_mps)
+        return (-fx, -fy, -force, 0.0, 0.0, 0.0)
     return law
 
 

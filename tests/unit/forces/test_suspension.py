@@ -120,3 +120,13 @@ def test_centre_plate_clearance_and_side_bearing_by_hand():
                                       friction=0.3, regularisation_speed_mps=1e-4)
     # -0.3 * 50 kN * 0.76 m; slip 0.076 m/s = 760 eps: 1e-6 off
     assert m == pytest.approx(-0.3 * 5e4 * 0.76, rel=2e-6)
+
+
+def test_planar_regularised_friction_by_hand():
+    """Slip (3, 4) m/s, F_max 10 kN, v_eps 1e-3: force -10 kN along (0.6, 0.8) within 2e-8;
+    a contact in tension (negative limit) gives no friction."""
+    fa, fb = su.regularised_coulomb_2d_n(3.0, 4.0, force_limit_n=1e4,
+                                         regularisation_speed_mps=1e-3)
+    assert (fa, fb) == pytest.approx((-6e3, -8e3), rel=1e-7)
+    assert su.regularised_coulomb_2d_n(3.0, 4.0, force_limit_n=-5.0,
+                                       regularisation_speed_mps=1e-3) == (0.0, 0.0)
