@@ -49,7 +49,7 @@ def _build(w, route_name="level_tangent_10km"):
     return model, wagon, rig
 
 
-@pytest.mark.parametrize("name", ["c80", "c80_tare"])
+@pytest.mark.parametrize("name", ["c80", "c80_tare", "c70", "c70_tare"])
 def test_static_settling_matches_the_spring_rates(name):
     """At rest: wheel loads sum to the weight; each deflection is its share of the weight over
     its rate (nests and control springs of a side in parallel; pads in series below them).
@@ -153,7 +153,7 @@ def _peak_frequency_hz(t, x):
     return (peaks.size - 1) / (peaks[-1] - peaks[0])
 
 
-@pytest.mark.parametrize("name", ["c80", "c80_tare"])
+@pytest.mark.parametrize("name", ["c80", "c80_tare", "c70", "c70_tare"])
 def test_bounce_frequency_matches_the_hand_calculation(name):
     """Free bounce after the drop from the unloaded state, friction off.
 
@@ -168,7 +168,7 @@ def test_bounce_frequency_matches_the_hand_calculation(name):
     model, wagon, _ = _build(w)
     record = []
     model.add_sampler(5e-4, lambda t: record.append((t, model.position(wagon.body)[2])))
-    model.solve(1.6 if name == "c80" else 0.6)
+    model.solve(0.6 if name.endswith("_tare") else 1.6)
     t, z = (np.array(v) for v in zip(*record))
     measured = _peak_frequency_hz(t, z)
     expected = _chain_bounce_hz(w)
@@ -188,18 +188,23 @@ def _two_mode_fit(t, x, guesses_hz, zetas):
     return p[4] / (2.0 * math.pi), p[8] / (2.0 * math.pi), float(np.sqrt(np.mean(residual ** 2)))
 
 
-def test_roll_frequencies_match_the_cross_section_hand_model():
-    """C80 loaded, friction off, bowl clearance 0 (friction holds the plate under small motion
-    in service; the hand model has no clearance), kicked at 0.02 rad/s in roll at the drop.
+@pytest.mark.parametrize("name", ["c80", "c70"])
+def test_roll_frequencies_match_the_cross_section_hand_model(name):
+    """C80 and C70 loaded, friction off, bowl clearance 0 (friction holds the plate under
+    small motion in service; the hand model has no clearance), kicked at 0.02 rad/s in roll at
+    the drop.
 
     Reference: the two sway (roll) modes of the lumped cross-section (tests/unit/mbs/planar.py),
-    linearised at its own static equilibrium: lower sway about 0.89 Hz, upper sway about 2.79 Hz
-    (the bounce, 2.30 Hz, is symmetric and does not show in the roll angle). Measured: the body
-    roll angle fitted with two damped oscillations. Tolerance 1 %: the lumping is exact for a
-    motion equal at both bogies, the fit leaves a residual below 1 % of the peak, and the
-    rocking limit F_v R of the plate (76 kN m) is far from the moments of a 1 mrad roll.
+    linearised at its own static equilibrium: lower sway about 0.89 Hz, upper sway about
+    2.79 Hz for the C80 (the bounce, 2.30 Hz, is symmetric and does not show in the roll
+    angle). Measured: the body roll angle fitted with two damped oscillations. Tolerance 1 %:
+    the lumping is exact for a motion equal at both bogies, the fit leaves a residual below 1 %
+    of the peak, and the rocking limit F_v R of the plate (about 76 kN m) is far from the
+    moments of a 1 mrad roll. Tare wagons are not in this test: the C80 tare plate carries only
+    about 17 kN (the preloaded side bearings take the rest), so the drop drives it onto its
+    rocking limit and the roll is no longer linear.
     """
-    w = load_mbs_wagon("c80")
+    w = load_mbs_wagon(name)
     w = dataclasses.replace(
         w, wedge=dataclasses.replace(w.wedge, column_friction=0.0),
         load_springs=dataclasses.replace(w.load_springs, damping_ns_per_m=7e4),
