@@ -25,7 +25,9 @@ Elements (six-axis, :mod:`trainsim3d.mbs.connectors`; force laws from
 Not modelled (known): the wedges' longitudinal contact stiffness and the bogie's warp (lozenge)
 stiffness (bolster and side frames are held longitudinally by the spring shear only), two-stage
 (tare/loaded) spring nests, gaps and stops between bolster and side frame (lateral stops), the
-cross-bracing bar.
+cross-bracing bar. Regularised friction has no true stick: under a sustained load ``F`` below
+the limit ``F_max`` a joint creeps at about ``v_eps F / F_max`` (measured: the body slides down
+an 80 mm cant inside the 3 mm bowl clearance at about 2.5 mm/s until it rests on the rim).
 
 References
 ----------
