@@ -91,6 +91,21 @@ def regularised_coulomb_2d_n(velocity_a_mps: float, velocity_b_mps: float, *,
     return scale * velocity_a_mps, scale * velocity_b_mps
 
 
+def _wedge_factors(wedge_angle_rad: float, column_friction: float,
+                   slope_friction: float) -> tuple[float, float]:
+    """``N / F_s`` of the loading and the unloading balance (module docstring), or InputError."""
+    tan_t = math.tan(wedge_angle_rad)
+    mu_c, mu_s = column_friction, slope_friction
+    num_load, num_unload = 1.0 - mu_s * tan_t, 1.0 + mu_s * tan_t
+    den_load = tan_t + mu_s - mu_c * num_load
+    den_unload = tan_t - mu_s + mu_c * num_unload
+    if num_load <= 0.0 or den_load <= 0.0 or den_unload <= 0.0:
+        raise InputError(f"friction wedge: angle {math.degrees(wedge_angle_rad):.1f} deg with "
+                         f"column friction {mu_c} and slope friction {mu_s} self-locks "
+                         "(the wedge force balance has no positive solution)")
+    return num_load / den_load, num_unload / den_unload
+
+
 def wedge_column_normal_force_n(control_force_n, *, wedge_angle_rad: float,
                                 column_friction: float, slope_friction: float,
                                 loading: bool) -> float:
@@ -100,19 +115,8 @@ def wedge_column_normal_force_n(control_force_n, *, wedge_angle_rad: float,
     slope angle from the vertical, ``loading`` True while the bolster moves down relative to the
     side frame. Raises :class:`InputError` for a self-locking geometry (denominator <= 0).
     """
-    tan_t = math.tan(wedge_angle_rad)
-    mu_c, mu_s = column_friction, slope_friction
-    if loading:
-        num = 1.0 - mu_s * tan_t
-        den = tan_t + mu_s - mu_c * num
-    else:
-        num = 1.0 + mu_s * tan_t
-        den = tan_t - mu_s + mu_c * num
-    if num <= 0.0 or den <= 0.0:
-        raise InputError(f"friction wedge: angle {math.degrees(wedge_angle_rad):.1f} deg with "
-                         f"column friction {mu_c} and slope friction {mu_s} self-locks "
-                         "(the wedge force balance has no positive solution)")
-    return control_force_n * num / den
+    load, unload = _wedge_factors(wedge_angle_rad, column_friction, slope_friction)
+    return control_force_n * (load if loading else unload)
 
 
 def wedge_friction_force_n(vertical_velocity_mps, control_force_n, *, wedge_angle_rad: float,
@@ -130,16 +134,15 @@ def wedge_friction_force_n(vertical_velocity_mps, control_force_n, *, wedge_angl
     continuous through zero slip and proportional to the control-spring force.
     """
     vz, vy = float(vertical_velocity_mps), float(lateral_velocity_mps)
-    kw = dict(wedge_angle_rad=wedge_angle_rad, column_friction=column_friction,
-              slope_friction=slope_friction)
-    control = max(float(control_force_n), 0.0)
-    n_load = wedge_column_normal_force_n(control, loading=True, **kw)
-    n_unload = wedge_column_normal_force_n(control, loading=False, **kw)
+    load, unload = _wedge_factors(wedge_angle_rad, column_friction, slope_friction)
+    control = float(control_force_n)
+    if control < 0.0:
+        control = 0.0
     eps = regularisation_speed_mps
     # the normal force passes from the unloading to the loading balance across the same
     # regularisation band (a jump at v = 0 stalled Newton at the turning points of a bounce)
     s_z = vz / math.sqrt(vz * vz + eps * eps)
-    normal = 0.5 * (n_load + n_unload) - 0.5 * (n_load - n_unload) * s_z
+    normal = control * (0.5 * (load + unload) - 0.5 * (load - unload) * s_z)
     return regularised_coulomb_2d_n(vy, vz, force_limit_n=column_friction * normal,
                                     regularisation_speed_mps=eps)
 

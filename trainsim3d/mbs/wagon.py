@@ -128,6 +128,7 @@ def body_acceleration(model: MbsModel, body: BodyHandle) -> np.ndarray:
 def centre_plate_law(wagon: MbsWagon):
     """The centre plate's element law (body on bolster), in the element convention."""
     cp = wagon.centre_plate
+    radius, tilt = cp.radius_m, cp.tilt_stiffness_nm_per_rad
 
     def law(d, phi, v, omega):
         # bilateral: a whole-plate lift-off is not modelled (F_v < 0 in the output shows it);
@@ -140,10 +141,10 @@ def centre_plate_law(wagon: MbsWagon):
         fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=cp.friction * vertical,
                                           regularisation_speed_mps=cp.regularisation_radps
                                           * cp.radius_m)
-        rocking = dict(vertical_force_n=vertical, radius_m=cp.radius_m,
-                       tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
-        roll = centre_plate_rocking_moment_nm(phi[0], **rocking)
-        pitch = centre_plate_rocking_moment_nm(phi[1], **rocking)
+        roll = centre_plate_rocking_moment_nm(phi[0], vertical_force_n=vertical,
+                                              radius_m=radius, tilt_stiffness_nm_per_rad=tilt)
+        pitch = centre_plate_rocking_moment_nm(phi[1], vertical_force_n=vertical,
+                                               radius_m=radius, tilt_stiffness_nm_per_rad=tilt)
         yaw = centre_plate_friction_moment_nm(omega[2], vertical_force_n=vertical,
                                               radius_m=cp.radius_m, friction=cp.friction,
                                               regularisation_radps=cp.regularisation_radps)
