@@ -39,7 +39,7 @@ def _run(wagons: int) -> tuple[int, float]:
     route = load_route("level_tangent_10km")
     data = load_mbs_wagon("c80")
     model = MbsModel(settings=SolverSettings(newton_absolute_tolerance=1e-3))
-    handles = [wagon_module.add_wagon(model, route, data, vehicle=v + 1,
+    handles = [wagon_module.add_wagon(model, route, wagon=data, vehicle=v + 1,
                                       s_m=route.start_m + 100.0 + 14.0 * v)
                for v in range(wagons)]
     for handle in handles:
@@ -56,11 +56,11 @@ def _linear_laws():
              wagon_module.add_spring_damper)
 
     def patched(original):
-        def add(model, name, body0, body1, *, point_m, frame, stiffness=(0.0,) * 6,
+        def add(model, bodies, *, name, point_m, frame, stiffness=(0.0,) * 6,
                 damping=(0.0,) * 6, law=None):
             if law is not None:
                 stiffness, law = (1e5, 1e5, 2e9 if "plate" in name else 4e5, 5e7, 5e7, 0.0), None
-            return original(model, name, body0, body1, point_m=point_m, frame=frame,
+            return original(model, bodies, name=name, point_m=point_m, frame=frame,
                             stiffness=stiffness, damping=damping, law=law)
         return add
     bogie_module.add_spring_damper = patched(saved[3])

@@ -113,7 +113,7 @@ def _wedge_law(wagon: MbsWagon):
     return law
 
 
-def add_bogie(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle: int,
+def add_bogie(model: MbsModel, alignment: Alignment, *, wagon: MbsWagon, vehicle: int,
               index: int, s_m: float, first_wheelset: int, speed_mps: float = 0.0,
               scene: Scene | None = None) -> BogieHandle:
     """Add a three-piece bogie centred at route position ``s_m`` (plan metres), facing +s.
@@ -160,7 +160,7 @@ def add_bogie(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
         pos, rot = track_pose(alignment, ws.start_s_m, height_m=wagon.wheelset.radius_m)
         for (side, sign), frame_body in zip(SIDES, side_frames):
             primary.append(add_spring_damper(
-                model, f"v{vehicle}_ws{ws.index}_{side}_primary", frame_body, ws.body,
+                model, (frame_body, ws.body), name=f"v{vehicle}_ws{ws.index}_{side}_primary",
                 point_m=pos + sign * hs * rot[:, 1], frame=axle_frame(rot),
                 stiffness=pad_k, damping=pad_c))
     ls = wagon.load_springs
@@ -172,11 +172,12 @@ def add_bogie(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
     springs, wedges = [], []
     for (side, sign), frame_body in zip(SIDES, side_frames):
         pos, rot = track_pose(alignment, s_m, lateral_m=sign * hs, height_m=ls.height_m)
-        springs.append(add_spring_damper(model, f"{name}_{side}_springs", frame_body, bolster,
-                                         point_m=pos, frame=rot, stiffness=spring_k,
-                                         damping=spring_c))
-        wedges.append(add_spring_damper(model, f"{name}_{side}_wedges", frame_body, bolster,
-                                        point_m=pos, frame=rot, law=_wedge_law(wagon)))
+        springs.append(add_spring_damper(model, (frame_body, bolster),
+                                         name=f"{name}_{side}_springs", point_m=pos, frame=rot,
+                                         stiffness=spring_k, damping=spring_c))
+        wedges.append(add_spring_damper(model, (frame_body, bolster),
+                                        name=f"{name}_{side}_wedges", point_m=pos, frame=rot,
+                                        law=_wedge_law(wagon)))
     if scene is not None:
         scene.add_box(bolster, (0.45, 2.0 * hs + 0.3, 0.3), color=(70, 110, 170, 255))
         for frame_body in side_frames:

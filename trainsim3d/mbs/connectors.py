@@ -63,18 +63,19 @@ def _matrix(values: Sequence[float], what: str, name: str) -> list[list[float]]:
     return np.diag(diag).tolist()
 
 
-def add_spring_damper(model: MbsModel, name: str, body0: BodyHandle | None,
-                      body1: BodyHandle, *, point_m: Sequence[float], frame: np.ndarray,
+def add_spring_damper(model: MbsModel, bodies: tuple[BodyHandle | None, BodyHandle], *,
+                      name: str, point_m: Sequence[float], frame: np.ndarray,
                       stiffness: Sequence[float] = (0.0,) * 6,
                       damping: Sequence[float] = (0.0,) * 6,
                       law: ConnectorLaw | None = None) -> ConnectorHandle:
-    """Add a six-axis element between *body0* (None: ground) and *body1* at a global point.
+    """Add a six-axis element between ``bodies = (body0, body1)`` (body0 None: ground).
 
     ``frame`` (3x3, columns the element's x, y, z axes in global coordinates) and ``point_m``
     define both markers in the current configuration. ``stiffness``/``damping`` are the
     diagonals (N/m, N s/m, N m/rad, N m s/rad) of the linear element; with a ``law`` they are
     ignored and the law gives the whole force.
     """
+    body0, body1 = bodies
     point = np.asarray(point_m, dtype=float)
     frame = np.asarray(frame, dtype=float)
     m0 = _local(model, body0, point, frame)

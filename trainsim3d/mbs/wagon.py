@@ -166,7 +166,7 @@ def side_bearing_law(wagon: MbsWagon):
     return law
 
 
-def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle: int,
+def add_wagon(model: MbsModel, alignment: Alignment, *, wagon: MbsWagon, vehicle: int,
               s_m: float, speed_mps: float = 0.0, scene: Scene | None = None) -> WagonHandle:
     """Add a wagon whose body centre is at route position ``s_m``, facing +s, at ``speed_mps``.
 
@@ -185,9 +185,9 @@ def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
     if not (start <= s_m - reach and s_m + reach <= end):
         raise InputError(f"wagon v{vehicle} at s = {s_m} m does not fit on the route "
                          f"({start}..{end} m; its wheelsets reach +-{reach:.3f} m)")
-    front = add_bogie(model, alignment, wagon, vehicle=vehicle, index=1, s_m=s_m + half,
+    front = add_bogie(model, alignment, wagon=wagon, vehicle=vehicle, index=1, s_m=s_m + half,
                       first_wheelset=1, speed_mps=speed_mps, scene=scene)
-    rear = add_bogie(model, alignment, wagon, vehicle=vehicle, index=2, s_m=s_m - half,
+    rear = add_bogie(model, alignment, wagon=wagon, vehicle=vehicle, index=2, s_m=s_m - half,
                      first_wheelset=3, speed_mps=speed_mps, scene=scene)
     b = wagon.body
     p_front, r_front = track_pose(alignment, s_m + half, height_m=b.cg_height_m)
@@ -209,15 +209,16 @@ def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
     plates, bearings = [], []
     for bogie in (front, rear):
         pos, frame = track_pose(alignment, bogie.centre_s_m, height_m=wagon.centre_plate.height_m)
-        plates.append(add_spring_damper(model, f"{bogie.prefix}_centre_plate", bogie.bolster,
-                                        body, point_m=pos, frame=frame,
-                                        law=centre_plate_law(wagon)))
+        plates.append(add_spring_damper(model, (bogie.bolster, body),
+                                        name=f"{bogie.prefix}_centre_plate", point_m=pos,
+                                        frame=frame, law=centre_plate_law(wagon)))
         for side, sign in SIDES:
             pos, frame = track_pose(alignment, bogie.centre_s_m,
                                     lateral_m=sign * wagon.side_bearing.half_spacing_m,
                                     height_m=wagon.side_bearing.height_m)
-            bearings.append(add_spring_damper(model, f"{bogie.prefix}_side_bearing_{side}",
-                                              bogie.bolster, body, point_m=pos, frame=frame,
+            bearings.append(add_spring_damper(model, (bogie.bolster, body),
+                                              name=f"{bogie.prefix}_side_bearing_{side}",
+                                              point_m=pos, frame=frame,
                                               law=side_bearing_law(wagon)))
     return WagonHandle(vehicle=vehicle, name=wagon.name, data=wagon, body=body,
                        bogies=(front, rear), centre_plates=(plates[0], plates[1]),

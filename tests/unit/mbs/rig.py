@@ -58,7 +58,7 @@ def add_rig(model: MbsModel, wheelsets, *, vertical_n_per_m: float = VERTICAL_N_
         for side, sign in SIDES:
             point = pos + sign * ws.contact_half_spacing_m * rot[:, 1]
             el = add_spring_damper(
-                model, f"rig_{ws.body.name}_{side}", None, ws.body, point_m=point,
+                model, (None, ws.body), name=f"rig_{ws.body.name}_{side}", point_m=point,
                 frame=axle_frame(rot),
                 stiffness=(LONGITUDINAL_N_PER_M, vertical_n_per_m, lateral_n_per_m, 0, 0,
                            SPIN_NM_PER_RAD),

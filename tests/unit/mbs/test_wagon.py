@@ -44,7 +44,7 @@ def _variant(name, *, friction=True, nest_damping_ns_per_m=None):
 def _build(w, route_name="level_tangent_10km"):
     route = load_route(route_name)
     model = MbsModel(settings=SETTINGS)
-    wagon = add_wagon(model, route, w, vehicle=1, s_m=route.start_m + 100.0)
+    wagon = add_wagon(model, route, wagon=w, vehicle=1, s_m=route.start_m + 100.0)
     rig = add_rig(model, wagon.wheelsets)
     return model, wagon, rig
 
@@ -97,7 +97,7 @@ def test_settled_on_cant_the_rig_forces_balance_the_weight():
     route = load_route("curve_r500")
     model = MbsModel(settings=SETTINGS)
     s_m = 500.0
-    wagon = add_wagon(model, route, w, vehicle=1, s_m=s_m)
+    wagon = add_wagon(model, route, wagon=w, vehicle=1, s_m=s_m)
     rig = add_rig(model, wagon.wheelsets)
     model.solve(3.0)
     weight = w.total_mass_kg * G_MPS2
@@ -292,11 +292,12 @@ def test_centre_plate_and_side_bearings_resist_yaw_with_the_closed_form_moment()
                                 position_m=(0.0, 0.0, cp.height_m + lever),
                                 angular_velocity_radps=(0.0, 0.0, 0.08))
     eye = np.eye(3)
-    add_spring_damper(model, "plate", None, body, point_m=(0.0, 0.0, cp.height_m), frame=eye,
+    add_spring_damper(model, (None, body), name="plate", point_m=(0.0, 0.0, cp.height_m),
+                      frame=eye,
                       law=centre_plate_law(w))
     sb = w.side_bearing
     for sign in (1.0, -1.0):
-        add_spring_damper(model, f"sb{sign}", None, body,
+        add_spring_damper(model, (None, body), name=f"sb{sign}",
                           point_m=(0.0, sign * sb.half_spacing_m, sb.height_m), frame=eye,
                           law=side_bearing_law(w))
     record = []
@@ -319,7 +320,7 @@ def test_handle_points_names_and_bad_placement():
     route = load_route("curve_r500")
     model = MbsModel(settings=SETTINGS)
     scene = Scene()
-    wagon = add_wagon(model, route, w, vehicle=2, s_m=route.start_m + 500.0, speed_mps=16.7,
+    wagon = add_wagon(model, route, wagon=w, vehicle=2, s_m=route.start_m + 500.0, speed_mps=16.7,
                       scene=scene)
     assert len(scene) == 11  # body + 2 x (bolster, 2 side frames, 2 wheelsets)
     body_mesh = next(p.mesh for p in scene.meshes(model) if p.name == "v2_body")
@@ -345,4 +346,4 @@ def test_handle_points_names_and_bad_placement():
     with pytest.raises(InputError, match="draft key end"):
         wagon.draft_key_point_m("middle")
     with pytest.raises(InputError, match="does not fit on the route"):
-        add_wagon(model, route, w, vehicle=3, s_m=route.start_m + 1.0)
+        add_wagon(model, route, wagon=w, vehicle=3, s_m=route.start_m + 1.0)
