@@ -9,12 +9,13 @@ wedges active, and times the integration (generalized-alpha, 5e-4 s, one thread)
 bodies, elements, wall seconds per simulated second, and the same with the law elements
 replaced by built-in linear ones of equal stiffness (the cost floor of the suspension).
 
-Measured 2026-12-15 on the shared 2-core machine at load average 7-8 (so inflated):
-1 wagon 1.79, 3 wagons 6.31 s per simulated second with the law elements; 0.26 and 0.72 with
-all elements linear. The same single wagon with friction off costs 0.85, and with the
-regularisation speeds raised tenfold 1.05: the wedges' sliding friction (steep regularised
+Measured 2026-12-15 on the shared 2-core machine: at load average 3.8, 1 wagon 0.66 and 3
+wagons 1.61 s per simulated second with the law elements, 0.07 and 0.20 with all elements
+linear; at load 7-8 (inflated) 1.79 / 6.31 and 0.26 / 0.72. At load 7-8 the single wagon with friction off cost 0.85, and with
+the regularisation speeds raised tenfold 1.05: the wedges' sliding friction (steep regularised
 branch, more Newton iterations and numerical Jacobians of Python laws) is most of the cost.
-Newton's modified (Jacobian-reusing) variant changed it little (1.83 against 2.00 s).
+Newton's modified (Jacobian-reusing) variant changed it little (1.83 against 2.00 s). About
+half of the time is in the Python laws (~46 law calls per step per wagon, ~10 us each).
 """
 
 from __future__ import annotations
