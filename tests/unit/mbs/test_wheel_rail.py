@@ -175,3 +175,32 @@ def test_wheelset_pushed_over_the_flange_stops_with_a_named_error(coarse_table):
                                damping=(0, 0, 0, 1e5, 0, 0), local_rotation=JOINT_ROTATION)
     with pytest.raises(SolverError, match="v1_ws1' left the contact table"):
         model.solve(1.5)
+
+
+def test_wheelset_follows_a_vertical_rail_irregularity(coarse_table):
+    from trainsim3d.track import LocalDefect, no_irregularity
+
+    amplitude, wavelength, start = 2e-3, 10.0, 101.0
+    defect = LocalDefect("sine_wave", position_m=start, amplitude_m=amplitude,
+                         length_m=wavelength, component="vertical", rail="both")
+    route = load_route("level_tangent_10km")
+    model = MbsModel()
+    ws = add_wheelset(model, route, vehicle=1, index=1, s_m=100.0, mass_kg=WHEELSET_MASS_KG,
+                      roll_yaw_inertia_kgm2=ROLL_YAW_INERTIA_KGM2,
+                      spin_inertia_kgm2=SPIN_INERTIA_KGM2, radius_m=RADIUS_M,
+                      contact_half_spacing_m=0.7465, speed_mps=5.0)
+    rails = Rails(model, route, irregularity=no_irregularity().with_defects(defect))
+    add_wheel_rail(model, ws, rails, coarse_table)
+    model.add_force(ws.body, lambda t: (0.0, 0.0, -100e3))
+    rows = []
+    model.add_sampler(0.01, lambda t: rows.append((rails.route_position_m(ws),
+                                                   model.position(ws.body)[2])))
+    model.solve(2.2)
+    s, z = np.array(rows).T
+    rest = z[s < start].mean()
+    inside = (s > start + 0.5) & (s < start + wavelength)
+    expected = rest + amplitude * np.sin(2.0 * math.pi * (s[inside] - start) / wavelength)
+    # 2 % of the amplitude (40 um): the axle rides on its rails; the wheel load varies by the
+    # vertical acceleration A (2 pi V / L)^2 = 0.02 m/s^2 (0.2 %, a Hertz approach change below
+    # 0.1 um) and the wheel bounce started at the defect's kink decays within 0.5 m
+    assert np.max(np.abs(z[inside] - expected)) < 0.02 * amplitude  # measured: 10 um
