@@ -364,9 +364,7 @@ class Rails:
                               f"{lateral[k] * 1e3:.1f} mm (range {self._limits[k, 0] * 1e3:.1f} "
                               f"to {self._limits[k, 1] * 1e3:.1f} mm): flange climbed, derailed")
         self._s = self._s + rel[:, 0]
-        self._origin = np.empty((self._s.size, 3))
-        self._frames = np.empty((self._s.size, 3, 3))
-        self._samples.at(self._s, self._origin, self._frames)
+        self._samples.at(self._s, self._origin, self._frames)  # in place: anchors() stays live
         mbs = self.model.mbs
         ht = self._ht
         if ht.shape[0] != self._s.size:
@@ -422,6 +420,11 @@ class Rails:
         body = next(b for b in seat.track_bodies if b._node == seat._contact_nodes[side])
         rel = self._frames[slot].T @ (model.position(body) - self._origin[slot])
         return float(rel[1]), float(rel[2])
+
+    def anchors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Live arrays of the anchors, in attachment order: centre-line points ``(n, 3)`` and
+        track frames ``(n, 3, 3)`` (columns tangent, lateral, up), updated in place each step."""
+        return self._origin, self._frames
 
     def route_position_m(self, wheelset) -> float:
         """Current route position of a wheelset's anchor (m)."""

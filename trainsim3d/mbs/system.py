@@ -213,6 +213,34 @@ class MbsModel:
             damping=np.diag(damping).tolist(),
             visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
 
+    def add_generalized_force(self, bodies: Sequence[BodyHandle],
+                              function: Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+                              ) -> None:
+        """One force element over several bodies: ``function(t_s, q, q_t)`` returns the
+        generalized forces of all their coordinates at once (an ``ObjectGenericODE2``).
+
+        Per body (rotation-vector nodes) the six coordinates are the displacement from the
+        reference position and the rotation vector added to the reference one (rotation matrix
+        by Rodrigues' formula of their sum, see :meth:`reference_coordinates`), their rates the
+        global velocity and the *body-frame* angular velocity; the generalized forces are the
+        global force and the body-frame moment. Exudyn differentiates the element numerically
+        over all its coordinates.
+        """
+        nodes = [b._node for b in bodies]
+        size = 6 * len(nodes)
+        zero = np.zeros((size, size))
+        self._assembled = False
+        self._mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=nodes, massMatrix=zero, stiffnessMatrix=zero, dampingMatrix=zero,
+            forceVector=[0.0] * size,
+            forceUserFunction=lambda mbs, t, index, q, q_t: function(t, np.asarray(q),
+                                                                      np.asarray(q_t))))
+
+    def reference_coordinates(self, body: BodyHandle) -> np.ndarray:
+        """Reference position (3) and rotation vector (3) of a body's node."""
+        return np.asarray(self._mbs.GetNodeParameter(body._node, "referenceCoordinates"),
+                          dtype=float)
+
     @property
     def mbs(self):
         """The Exudyn ``MainSystem`` (for builders inside :mod:`trainsim3d.mbs` only)."""

@@ -43,33 +43,37 @@ track frame at the wheel: rail force on the wheel, up and left positive).
 How contact forces get into Exudyn: measured on 12 free wheelsets (24 contacts, 100 kN per
 axle, 20 m/s, tangent, LM/CHN60), generalized-alpha at 5e-4 s, one thread, exudyn 1.13.6,
 ``benchmarks/bench_mbs_contact.py`` on 2026-12-15 with the 2-core machine loaded by other
-users (load average 6-8): wall times are inflated about threefold, CPU times are the figures
-to compare. "calls" = user-function calls per connector per step; "contact" = share of wall
-time in those calls; accuracy = largest lateral difference of a free wheelset (2 mm start
-offset) over 1 s from the same element at a 5 times smaller step (1e-4 s).
+users (load average 4-6): wall times are inflated two- to threefold, CPU times are the
+figures to compare (two runs agreed within 20 %). "calls" = user-function calls per connector
+(or per generic element) per step; "contact" = share of wall time in those calls.
 
 =============================================  ======  =====  =======  =======  =====  =======
 alternative                                    bodies  conn.  CPU s/s  wall s/s calls  contact
 =============================================  ======  =====  =======  =======  =====  =======
-implicit, one connector per wheelset, rigid        12     12    0.60     2.05    3.27     46 %
-implicit, one connector per wheel, rigid           12     24    0.73     2.24    2.85     28 %
-explicit (one pre-step evaluation, held), rigid    12     12    0.84*    2.21    1.00      1 %
-implicit per wheel, ``moving_rail_mass``           60     24    2.19     5.72    5.39     23 %
-implicit per wheel, ``zhai_ballasted``             84     24    2.71     8.39    5.83     18 %
+implicit, one connector per wheelset, rigid        12     12    0.72     1.80    3.27     43 %
+implicit, one connector per wheel, rigid           12     24    0.74     1.88    2.85     31 %
+explicit (one pre-step evaluation, held), rigid    12     12    0.81*    2.05    1.00      0 %
+implicit generic ODE2, all 24 contacts, rigid      12      1    0.67     2.04    2.70
+implicit per wheel, ``moving_rail_mass``           60     24    2.19     4.62    5.39     27 %
+implicit per wheel, ``zhai_ballasted``             84     24    2.92     7.03    5.83     17 %
 explicit per wheel, ``zhai_ballasted``             84     24   diverged at 0.0055 s
 =============================================  ======  =====  =======  =======  =====  =======
 
-Accuracy: implicit 1.5 um from the 1e-4 s run (y after 1 s -1.1083 against -1.1098 mm);
-explicit (*) is unstable: the lagging lateral contact stiffness let the wheelset's lateral mode
-grow until it left the table at 0.064 s. Chosen: implicit, one connector per wheelset on rigid
-track and one per wheel on track masses. Not measured: a built-in connector whose stiffness is
-updated in the pre-step with creep explicit (with a user function the connector's stiffness
+Accuracy (largest lateral difference over 1 s of a free wheelset with a 2 mm start offset
+from the connector element at 1e-4 s): implicit connectors and generic ODE2 1.5 um (y after
+1 s -1.1083 mm for both, -1.1098 at 1e-4 s); explicit (*) is unstable: the lateral contact
+stiffness lagging one step let the lateral mode grow until the wheelset left the table at
+0.064 s. Chosen: implicit connectors, one per wheelset on rigid track and one per wheel on
+track masses; the generic ODE2 element (same kernel, benchmark only) costs the same and would
+need a collective handle of all wheelsets. Not measured: a built-in connector whose stiffness
+is updated in the pre-step with creep explicit (with a user function the connector's stiffness
 and damping matrices only reach the function as arguments: Newton's iterations were the same
-for 0, 2e8 and 1.1e9 N/m), and a generic ODE2 object with all contacts in one call (the
-likely next step: Exudyn's conversion of the connector arguments, about 5 us per call by
-profile, costs more than the kernel, about 2.3 us). Track masses cost more through more Newton
-iterations (5-6 calls per step) and their stiff links; a Jacobian update every step (Exudyn's
+for 0, 2e8 and 1.1e9 N/m). Track masses cost more through more Newton iterations (5-6 calls
+per step) and their stiff links; a Jacobian update every step (Exudyn's
 ``modifiedNewtonJacUpdatePerStep``) made it worse (16 calls per step on rigid track) or failed.
+Against the issue's budget (whole three-wagon model at most 2 s per simulated second, aim 1):
+rigid track fits (0.7 for the contacts plus about 0.13 for the wagons' springs), track masses
+do not yet (2.2-2.9 for the contacts and track alone).
 
 References
 ----------
