@@ -86,3 +86,22 @@ def test_non_finite_state_is_a_named_divergence():
     with pytest.raises(SolverError, match=r"t = 0\.01.*runaway"):
         model.solve(0.1)
     assert math.isfinite(model.settings.step_s)
+
+
+def test_generalized_force_torque_and_stop_request_follow_closed_form():
+    """A weightless body under a generalized force (2 N along global x, 3 N m about its own
+    z axis, through one generic element): x = F t^2 / (2 m), w_z = M t / I_z exactly for
+    constant loads (1e-6 relative: generalized-alpha integrates constant accelerations exactly
+    but for its O(h^2) start-up error, 1e-6 of x at h = 1e-3 s over 0.1 s). A stop requested at t >= 0.1 s ends the run there without an error."""
+    model = MbsModel(settings=SolverSettings(step_s=1e-3))
+    body = model.add_rigid_body("b", mass_kg=4.0, inertia_kgm2=(1.0, 2.0, 6.0),
+                                position_m=(0.0, 0.0, 0.0), gravity=False)
+    model.add_generalized_force([body], lambda t, q, qt: np.array([2.0, 0, 0, 0, 0, 3.0]))
+    model.add_pre_step(lambda t: model.request_stop("enough") if t >= 0.1 - 1e-9 else None)
+    model.solve(1.0)
+    assert model.stop_reason == "enough"
+    t_end = float(model.mbs.systemData.GetTime())
+    assert t_end == pytest.approx(0.1, abs=2e-3)
+    assert model.position(body)[0] == pytest.approx(2.0 * t_end ** 2 / 8.0, rel=1e-6)
+    assert model.angular_velocity(body)[2] == pytest.approx(3.0 * t_end / 6.0, rel=1e-6)
+    assert model.reference_coordinates(body).shape == (6,)
