@@ -9,12 +9,13 @@ wedges active, and times the integration (generalized-alpha, 5e-4 s, one thread)
 bodies, elements, wall seconds per simulated second, and the same with the law elements
 replaced by built-in linear ones of equal stiffness (the cost floor of the suspension).
 
-Measured 2026-12-15 on the shared 2-core machine at load average 7-8 (so inflated):
-1 wagon 1.79, 3 wagons 6.31 s per simulated second with the law elements; 0.26 and 0.72 with
-all elements linear. The same single wagon with friction off costs 0.85, and with the
-regularisation speeds raised tenfold 1.05: the wedges' sliding friction (steep regularised
+Measured 2026-12-15 on the shared 2-core machine: at load average 3.8, 1 wagon 0.66 and 3
+wagons 1.61 s per simulated second with the law elements, 0.07 and 0.20 with all elements
+linear; at load 7-8 (inflated) 1.79 / 6.31 and 0.26 / 0.72. At load 7-8 the single wagon with friction off cost 0.85, and with
+the regularisation speeds raised tenfold 1.05: the wedges' sliding friction (steep regularised
 branch, more Newton iterations and numerical Jacobians of Python laws) is most of the cost.
-Newton's modified (Jacobian-reusing) variant changed it little (1.83 against 2.00 s).
+Newton's modified (Jacobian-reusing) variant changed it little (1.83 against 2.00 s). About
+half of the time is in the Python laws (~46 law calls per step per wagon, ~10 us each).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ def _run(wagons: int) -> tuple[int, float]:
     route = load_route("level_tangent_10km")
     data = load_mbs_wagon("c80")
     model = MbsModel(settings=SolverSettings(newton_absolute_tolerance=1e-3))
-    handles = [wagon_module.add_wagon(model, route, data, vehicle=v + 1,
+    handles = [wagon_module.add_wagon(model, route, wagon=data, vehicle=v + 1,
                                       s_m=route.start_m + 100.0 + 14.0 * v)
                for v in range(wagons)]
     for handle in handles:
@@ -56,11 +57,11 @@ def _linear_laws():
              wagon_module.add_spring_damper)
 
     def patched(original):
-        def add(model, name, body0, body1, *, point_m, frame, stiffness=(0.0,) * 6,
+        def add(model, bodies, *, name, point_m, frame, stiffness=(0.0,) * 6,
                 damping=(0.0,) * 6, law=None):
             if law is not None:
                 stiffness, law = (1e5, 1e5, 2e9 if "plate" in name else 4e5, 5e7, 5e7, 0.0), None
-            return original(model, name, body0, body1, point_m=point_m, frame=frame,
+            return original(model, bodies, name=name, point_m=point_m, frame=frame,
                             stiffness=stiffness, damping=damping, law=law)
         return add
     bogie_module.add_spring_damper = patched(saved[3])

@@ -41,7 +41,6 @@ adapters, wheelsets; side bearings).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,7 +50,8 @@ import exudyn as exu
 from trainsim3d.errors import InputError
 from trainsim3d.forces.suspension import (centre_plate_clearance_force_n,
                                           centre_plate_friction_moment_nm,
-                                          centre_plate_rocking_moment_nm, side_bearing_force_n)
+                                          centre_plate_rocking_moment_nm,
+                                          regularised_coulomb_2d_n, side_bearing_force_n)
 from trainsim3d.mbs.bogie import SIDES, BogieHandle, add_bogie
 from trainsim3d.mbs.connectors import ConnectorHandle, add_spring_damper, element_force
 from trainsim3d.mbs.placement import track_pose
@@ -128,6 +128,7 @@ def body_acceleration(model: MbsModel, body: BodyHandle) -> np.ndarray:
 def centre_plate_law(wagon: MbsWagon):
     """The centre plate's element law (body on bolster), in the element convention."""
     cp = wagon.centre_plate
+    radius, tilt = cp.radius_m, cp.tilt_stiffness_nm_per_rad
 
     def law(d, phi, v, omega):
         # bilateral: a whole-plate lift-off is not modelled (F_v < 0 in the output shows it);
@@ -136,19 +137,19 @@ def centre_plate_law(wagon: MbsWagon):
         rim_x, rim_y = centre_plate_clearance_force_n(d[0], d[1],
                                                       clearance_m=cp.radial_clearance_m,
                                                       stiffness_n_per_m=cp.rim_stiffness_n_per_m)
-        slip = math.sqrt(v[0] * v[0] + v[1] * v[1] + cp.regularisation_radps ** 2
-                         * cp.radius_m ** 2)
-        friction = cp.friction * vertical / slip
-        rocking = dict(vertical_force_n=vertical, radius_m=cp.radius_m,
-                       tilt_stiffness_nm_per_rad=cp.tilt_stiffness_nm_per_rad)
-        roll = centre_plate_rocking_moment_nm(phi[0], **rocking)
-        pitch = centre_plate_rocking_moment_nm(phi[1], **rocking)
+        # sliding on the plate, regularised over the rim speed of the yaw regularisation
+        fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=cp.friction * vertical,
+                                          regularisation_speed_mps=cp.regularisation_radps
+                                          * cp.radius_m)
+        roll = centre_plate_rocking_moment_nm(phi[0], vertical_force_n=vertical,
+                                              radius_m=radius, tilt_stiffness_nm_per_rad=tilt)
+        pitch = centre_plate_rocking_moment_nm(phi[1], vertical_force_n=vertical,
+                                               radius_m=radius, tilt_stiffness_nm_per_rad=tilt)
         yaw = centre_plate_friction_moment_nm(omega[2], vertical_force_n=vertical,
                                               radius_m=cp.radius_m, friction=cp.friction,
                                               regularisation_radps=cp.regularisation_radps)
         # spring convention: the body (marker 1) receives minus the returned force and torque
-        return (-rim_x + friction * v[0], -rim_y + friction * v[1], -vertical,
-                -roll, -pitch, -yaw)
+        return (-rim_x - fx, -rim_y - fy, -vertical, -roll, -pitch, -yaw)
     return law
 
 
@@ -159,13 +160,13 @@ def side_bearing_law(wagon: MbsWagon):
     def law(d, phi, v, omega):
         force = side_bearing_force_n(-d[2], preload_n=sb.preload_n,
                                      stiffness_n_per_m=sb.stiffness_n_per_m)
-        scale = sb.friction * force / math.sqrt(v[0] * v[0] + v[1] * v[1]
-                                                + sb.regularisation_speed_mps ** 2)
-        return (scale * v[0], scale * v[1], -force, 0.0, 0.0, 0.0)
+        fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=sb.friction * force,
+                                          regularisation_speed_mps=sb.regularisation_speed_mps)
+        return (-fx, -fy, -force, 0.0, 0.0, 0.0)
     return law
 
 
-def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle: int,
+def add_wagon(model: MbsModel, alignment: Alignment, *, wagon: MbsWagon, vehicle: int,
               s_m: float, speed_mps: float = 0.0, scene: Scene | None = None) -> WagonHandle:
     """Add a wagon whose body centre is at route position ``s_m``, facing +s, at ``speed_mps``.
 
@@ -184,9 +185,9 @@ def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
     if not (start <= s_m - reach and s_m + reach <= end):
         raise InputError(f"wagon v{vehicle} at s = {s_m} m does not fit on the route "
                          f"({start}..{end} m; its wheelsets reach +-{reach:.3f} m)")
-    front = add_bogie(model, alignment, wagon, vehicle=vehicle, index=1, s_m=s_m + half,
+    front = add_bogie(model, alignment, wagon=wagon, vehicle=vehicle, index=1, s_m=s_m + half,
                       first_wheelset=1, speed_mps=speed_mps, scene=scene)
-    rear = add_bogie(model, alignment, wagon, vehicle=vehicle, index=2, s_m=s_m - half,
+    rear = add_bogie(model, alignment, wagon=wagon, vehicle=vehicle, index=2, s_m=s_m - half,
                      first_wheelset=3, speed_mps=speed_mps, scene=scene)
     b = wagon.body
     p_front, r_front = track_pose(alignment, s_m + half, height_m=b.cg_height_m)
@@ -208,15 +209,16 @@ def add_wagon(model: MbsModel, alignment: Alignment, wagon: MbsWagon, *, vehicle
     plates, bearings = [], []
     for bogie in (front, rear):
         pos, frame = track_pose(alignment, bogie.centre_s_m, height_m=wagon.centre_plate.height_m)
-        plates.append(add_spring_damper(model, f"{bogie.prefix}_centre_plate", bogie.bolster,
-                                        body, point_m=pos, frame=frame,
-                                        law=centre_plate_law(wagon)))
+        plates.append(add_spring_damper(model, (bogie.bolster, body),
+                                        name=f"{bogie.prefix}_centre_plate", point_m=pos,
+                                        frame=frame, law=centre_plate_law(wagon)))
         for side, sign in SIDES:
             pos, frame = track_pose(alignment, bogie.centre_s_m,
                                     lateral_m=sign * wagon.side_bearing.half_spacing_m,
                                     height_m=wagon.side_bearing.height_m)
-            bearings.append(add_spring_damper(model, f"{bogie.prefix}_side_bearing_{side}",
-                                              bogie.bolster, body, point_m=pos, frame=frame,
+            bearings.append(add_spring_damper(model, (bogie.bolster, body),
+                                              name=f"{bogie.prefix}_side_bearing_{side}",
+                                              point_m=pos, frame=frame,
                                               law=side_bearing_law(wagon)))
     return WagonHandle(vehicle=vehicle, name=wagon.name, data=wagon, body=body,
                        bogies=(front, rear), centre_plates=(plates[0], plates[1]),

@@ -44,12 +44,12 @@ def _variant(name, *, friction=True, nest_damping_ns_per_m=None):
 def _build(w, route_name="level_tangent_10km"):
     route = load_route(route_name)
     model = MbsModel(settings=SETTINGS)
-    wagon = add_wagon(model, route, w, vehicle=1, s_m=route.start_m + 100.0)
+    wagon = add_wagon(model, route, wagon=w, vehicle=1, s_m=route.start_m + 100.0)
     rig = add_rig(model, wagon.wheelsets)
     return model, wagon, rig
 
 
-@pytest.mark.parametrize("name", ["c80", "c80_tare"])
+@pytest.mark.parametrize("name", ["c80", "c80_tare", "c70", "c70_tare"])
 def test_static_settling_matches_the_spring_rates(name):
     """At rest: wheel loads sum to the weight; each deflection is its share of the weight over
     its rate (nests and control springs of a side in parallel; pads in series below them).
@@ -97,7 +97,7 @@ def test_settled_on_cant_the_rig_forces_balance_the_weight():
     route = load_route("curve_r500")
     model = MbsModel(settings=SETTINGS)
     s_m = 500.0
-    wagon = add_wagon(model, route, w, vehicle=1, s_m=s_m)
+    wagon = add_wagon(model, route, wagon=w, vehicle=1, s_m=s_m)
     rig = add_rig(model, wagon.wheelsets)
     model.solve(3.0)
     weight = w.total_mass_kg * G_MPS2
@@ -153,7 +153,7 @@ def _peak_frequency_hz(t, x):
     return (peaks.size - 1) / (peaks[-1] - peaks[0])
 
 
-@pytest.mark.parametrize("name", ["c80", "c80_tare"])
+@pytest.mark.parametrize("name", ["c80", "c80_tare", "c70", "c70_tare"])
 def test_bounce_frequency_matches_the_hand_calculation(name):
     """Free bounce after the drop from the unloaded state, friction off.
 
@@ -168,7 +168,7 @@ def test_bounce_frequency_matches_the_hand_calculation(name):
     model, wagon, _ = _build(w)
     record = []
     model.add_sampler(5e-4, lambda t: record.append((t, model.position(wagon.body)[2])))
-    model.solve(1.6 if name == "c80" else 0.6)
+    model.solve(0.6 if name.endswith("_tare") else 1.6)
     t, z = (np.array(v) for v in zip(*record))
     measured = _peak_frequency_hz(t, z)
     expected = _chain_bounce_hz(w)
@@ -188,18 +188,23 @@ def _two_mode_fit(t, x, guesses_hz, zetas):
     return p[4] / (2.0 * math.pi), p[8] / (2.0 * math.pi), float(np.sqrt(np.mean(residual ** 2)))
 
 
-def test_roll_frequencies_match_the_cross_section_hand_model():
-    """C80 loaded, friction off, bowl clearance 0 (friction holds the plate under small motion
-    in service; the hand model has no clearance), kicked at 0.02 rad/s in roll at the drop.
+@pytest.mark.parametrize("name", ["c80", "c70"])
+def test_roll_frequencies_match_the_cross_section_hand_model(name):
+    """C80 and C70 loaded, friction off, bowl clearance 0 (friction holds the plate under
+    small motion in service; the hand model has no clearance), kicked at 0.02 rad/s in roll at
+    the drop.
 
     Reference: the two sway (roll) modes of the lumped cross-section (tests/unit/mbs/planar.py),
-    linearised at its own static equilibrium: lower sway about 0.89 Hz, upper sway about 2.79 Hz
-    (the bounce, 2.30 Hz, is symmetric and does not show in the roll angle). Measured: the body
-    roll angle fitted with two damped oscillations. Tolerance 1 %: the lumping is exact for a
-    motion equal at both bogies, the fit leaves a residual below 1 % of the peak, and the
-    rocking limit F_v R of the plate (76 kN m) is far from the moments of a 1 mrad roll.
+    linearised at its own static equilibrium: lower sway about 0.89 Hz, upper sway about
+    2.79 Hz for the C80 (the bounce, 2.30 Hz, is symmetric and does not show in the roll
+    angle). Measured: the body roll angle fitted with two damped oscillations. Tolerance 1 %:
+    the lumping is exact for a motion equal at both bogies, the fit leaves a residual below 1 %
+    of the peak, and the rocking limit F_v R of the plate (about 76 kN m) is far from the
+    moments of a 1 mrad roll. Tare wagons are not in this test: the C80 tare plate carries only
+    about 17 kN (the preloaded side bearings take the rest), so the drop drives it onto its
+    rocking limit and the roll is no longer linear.
     """
-    w = load_mbs_wagon("c80")
+    w = load_mbs_wagon(name)
     w = dataclasses.replace(
         w, wedge=dataclasses.replace(w.wedge, column_friction=0.0),
         load_springs=dataclasses.replace(w.load_springs, damping_ns_per_m=7e4),
@@ -287,11 +292,12 @@ def test_centre_plate_and_side_bearings_resist_yaw_with_the_closed_form_moment()
                                 position_m=(0.0, 0.0, cp.height_m + lever),
                                 angular_velocity_radps=(0.0, 0.0, 0.08))
     eye = np.eye(3)
-    add_spring_damper(model, "plate", None, body, point_m=(0.0, 0.0, cp.height_m), frame=eye,
+    add_spring_damper(model, (None, body), name="plate", point_m=(0.0, 0.0, cp.height_m),
+                      frame=eye,
                       law=centre_plate_law(w))
     sb = w.side_bearing
     for sign in (1.0, -1.0):
-        add_spring_damper(model, f"sb{sign}", None, body,
+        add_spring_damper(model, (None, body), name=f"sb{sign}",
                           point_m=(0.0, sign * sb.half_spacing_m, sb.height_m), frame=eye,
                           law=side_bearing_law(w))
     record = []
@@ -314,7 +320,7 @@ def test_handle_points_names_and_bad_placement():
     route = load_route("curve_r500")
     model = MbsModel(settings=SETTINGS)
     scene = Scene()
-    wagon = add_wagon(model, route, w, vehicle=2, s_m=route.start_m + 500.0, speed_mps=16.7,
+    wagon = add_wagon(model, route, wagon=w, vehicle=2, s_m=route.start_m + 500.0, speed_mps=16.7,
                       scene=scene)
     assert len(scene) == 11  # body + 2 x (bolster, 2 side frames, 2 wheelsets)
     body_mesh = next(p.mesh for p in scene.meshes(model) if p.name == "v2_body")
@@ -340,4 +346,4 @@ def test_handle_points_names_and_bad_placement():
     with pytest.raises(InputError, match="draft key end"):
         wagon.draft_key_point_m("middle")
     with pytest.raises(InputError, match="does not fit on the route"):
-        add_wagon(model, route, w, vehicle=3, s_m=route.start_m + 1.0)
+        add_wagon(model, route, wagon=w, vehicle=3, s_m=route.start_m + 1.0)
