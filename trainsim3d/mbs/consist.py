@@ -437,7 +437,7 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     for front, rear in zip(vehicles, vehicles[1:]):
         centres.append(centres[-1] - 0.5 * (front.length_m + rear.length_m))
     scene = Scene()
-    wagons = [add_wagon(model, alignment, v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps,
+    wagons = [add_wagon(model, alignment, wagon=v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps,
                         scene=scene)
               for k, (v, s) in enumerate(zip(vehicles, centres), start=1)]
     span = (centres[-1] - vehicles[-1].length_m, float(start_s_m) + 2000.0)
