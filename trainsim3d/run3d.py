@@ -24,11 +24,7 @@ locomotives are the next issue's), ``[[faults]]``.
 
 from __future__ import annotations
 
-import json
-import math
-import os
 import platform
-import shutil
 import subprocess
 import time
 from dataclasses import asdict, dataclass
@@ -185,49 +181,9 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
     }
     out = None
     if output_dir is not None:
-        out = _write(Path(output_dir), histories, metrics, consist, plots=plots)
+        # the one import of a module above: the results folder's writers, here only
+        from trainsim3d.report.run3d import write_3d_run
+
+        out = write_3d_run(Path(output_dir), histories, metrics,
+                           meshes=consist.meshes() if plots else None, plots=plots)
     return Run3dResult(histories=histories, metrics=metrics, output_dir=out)
-
-
-def _write(out: Path, histories: dict, metrics: dict, consist, *, plots: bool) -> Path:
-    from trainsim3d.report.run3d import plot_3d_histories, write_3d_report, write_wheels_csv
-
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir()
-    try:
-        write_wheels_csv(histories, tmp / "wheels.csv")
-        files = ["wheels.csv", "metrics.json"]
-        if plots:
-            from trainsim3d.report.scene3d import export_glb, render_png
-
-            meshes = consist.meshes()
-            export_glb(meshes, tmp / "scene.glb")
-            render_png(meshes, tmp / "scene.png", title=f"{metrics['scenario']}: end of run")
-            pngs = plot_3d_histories(histories, tmp, title=metrics["scenario"])
-            write_3d_report(metrics, pngs, tmp, scene_files=["scene.glb", "scene.png"])
-            files += ["scene.glb", "scene.png", "report.html", *[p.name for p in pngs]]
-        metrics["outputs"] = files
-        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2, default=_json_default))
-        old = None
-        if out.exists():
-            old = out.parent / f".{out.name}.old-{os.getpid()}"
-            out.rename(old)
-        tmp.rename(out)
-        if old is not None:
-            shutil.rmtree(old)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out
-
-
-def _json_default(value):
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    return str(value)

@@ -43,7 +43,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -110,13 +110,42 @@ def wheel_rail_table(settings: Track3dSettings, *, radius_m: float) -> WheelRail
 
 def track_irregularity(settings: Track3dSettings, *, start_m: float,
                        end_m: float) -> TrackIrregularity | None:
-    """The run's irregularity from ``[track3d]``: none, an FRA realisation, or a file."""
+    """The run's irregularity from ``[track3d]``: none, an FRA realisation, or a file; faded
+    in from *start_m* over ``settings.irregularity_fade_in_m`` (:func:`fade_in`)."""
     if settings.irregularity == "none":
         return None
     if settings.irregularity == "fra":
-        return fra_irregularity(start_m, end_m, track_class=settings.fra_class,
-                                seed=settings.irregularity_seed)
-    return read_measured_irregularity(settings.irregularity)
+        irregularity = fra_irregularity(start_m, end_m, track_class=settings.fra_class,
+                                        seed=settings.irregularity_seed)
+    else:
+        irregularity = read_measured_irregularity(settings.irregularity)
+    return fade_in(irregularity, start_m=start_m, length_m=settings.irregularity_fade_in_m)
+
+
+def fade_in(irregularity: TrackIrregularity, *, start_m: float,
+            length_m: float) -> TrackIrregularity:
+    """The sampled irregularity multiplied by a raised-cosine ramp from 0 at *start_m* to 1 at
+    ``start_m + length_m`` (0 before), so a model built on the perfect centre line starts on
+    rails that are where it is and runs into the irregularity (the consist builder starts the
+    ramp just ahead of the lead vehicle). Without it an FRA class 5 realisation put a rail
+    25 mm off the centre line under a C70's wheelset at the start (its wavelengths reach 305 m)
+    and the wheelset left the contact table in the first steps; with the ramp starting behind
+    the consist (wheels on the half-faded ramp) a wheelset still left it at once on
+    zhai_ballasted track. Local defects are kept as given.
+
+        w(s) = (1 - cos(pi (s - start) / length)) / 2   on the ramp
+    """
+    if length_m <= 0.0:
+        return irregularity
+    s = np.asarray(irregularity.s_m, dtype=float)
+    x = np.clip((s - start_m) / length_m, 0.0, 1.0)
+    w = 0.5 * (1.0 - np.cos(np.pi * x))
+    return replace(irregularity, left_vertical_m=w * irregularity.left_vertical_m,
+                   right_vertical_m=w * irregularity.right_vertical_m,
+                   left_lateral_m=w * irregularity.left_lateral_m,
+                   right_lateral_m=w * irregularity.right_lateral_m,
+                   source=f"{irregularity.source} (faded in over {length_m:g} m from "
+                          f"{start_m:g} m)")
 
 
 class Consist3d:
@@ -440,9 +469,11 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     wagons = [add_wagon(model, alignment, wagon=v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps,
                         scene=scene)
               for k, (v, s) in enumerate(zip(vehicles, centres), start=1)]
-    span = (centres[-1] - vehicles[-1].length_m, float(start_s_m) + 2000.0)
-    irregularity = track_irregularity(settings, start_m=max(alignment.start_m, span[0] - 50.0),
-                                      end_m=min(alignment.end_m, span[1]))
+    # irregularities start ahead of the lead vehicle's build position and fade in from there:
+    # every wheel starts on the perfect track it was built on and runs into them
+    front_m = centres[0] + 0.5 * vehicles[0].length_m
+    irregularity = track_irregularity(settings, start_m=min(alignment.end_m, front_m),
+                                      end_m=alignment.end_m)
     rails = Rails(model, alignment, support=settings.track_model, irregularity=irregularity)
     contact_settings = WheelRailSettings(
         creep_law=settings.creep_law,

@@ -9,6 +9,7 @@ Layout (every key optional; defaults in brackets)::
                                      # | a measured file (trainsim3d.track irregularity format)
     fra_class = 5                    # FRA track class 1..6 when irregularity = "fra"
     irregularity_seed = 1            # random seed of the FRA realisation
+    irregularity_fade_in_m = 50.0    # the irregularity ramps in ahead of the lead vehicle
     wheel_profile = "LM"             # registered name or path, both wheels
     wheel_profile_left / wheel_profile_right   # instead of wheel_profile, per side
     rail_profile = "CHN60"           # registered name or path, both rails
@@ -49,6 +50,8 @@ TRACK3D = (
     Field("irregularity", "str", required=False, default="none"),
     Field("fra_class", "int", required=False, default=None, min=1, max=6),
     Field("irregularity_seed", "int", required=False, default=None, min=0, max=2**31 - 1),
+    Field("irregularity_fade_in_m", required=False, default=50.0, min=0.0, max=1000.0,
+          dimension="length", unit="m"),
     Field("wheel_profile", "str", required=False, default=None),
     Field("wheel_profile_left", "str", required=False, default=None),
     Field("wheel_profile_right", "str", required=False, default=None),
@@ -93,6 +96,7 @@ class Track3dSettings:
     irregularity: str = "none"
     fra_class: int | None = None
     irregularity_seed: int | None = None
+    irregularity_fade_in_m: float = 50.0
     wheel_profiles: tuple[str, str] = (DEFAULT_WHEEL_PROFILE, DEFAULT_WHEEL_PROFILE)
     rail_profiles: tuple[str, str] = (DEFAULT_RAIL_PROFILE, DEFAULT_RAIL_PROFILE)
     creep_law: str = "shen_hedrick_elkins"
@@ -147,6 +151,7 @@ def track3d_from_table(table: dict | None, *, where: str) -> Track3dSettings:
     return Track3dSettings(
         track_model=v["track_model"], irregularity=irregularity, fra_class=v["fra_class"],
         irregularity_seed=v["irregularity_seed"],
+        irregularity_fade_in_m=v["irregularity_fade_in_m"],
         wheel_profiles=_per_side(v, "wheel_profile", DEFAULT_WHEEL_PROFILE, where),
         rail_profiles=_per_side(v, "rail_profile", DEFAULT_RAIL_PROFILE, where),
         creep_law=v["creep_law"], rail_inclination_rad=v["rail_inclination_rad"],

@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import csv
 import html
+import json
+import math
+import os
 import re
+import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -171,3 +175,55 @@ Python {html.escape(str(version['python']))}.</p>
     path = out / "report.html"
     path.write_text(page)
     return path
+
+
+def write_3d_run(out: Path, histories: Mapping[str, np.ndarray], metrics: dict, *,
+                 meshes=None, plots: bool = True) -> Path:
+    """Write a 3-D run's folder: ``wheels.csv``, ``metrics.json`` and, with *plots*, the scene
+    (``scene.glb``/``scene.png`` from *meshes*), the history plots and ``report.html``.
+
+    Everything is written into a temporary sibling folder (``.NAME.partial-PID``) that is
+    renamed to *out* when complete; an existing *out* is replaced only then. A failure removes
+    the temporary folder and leaves any previous *out* as it was.
+    """
+    out = Path(out).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    try:
+        write_wheels_csv(histories, tmp / "wheels.csv")
+        files = ["wheels.csv", "metrics.json"]
+        if plots:
+            from trainsim3d.report.scene3d import export_glb, render_png
+
+            scene = []
+            if meshes:
+                export_glb(meshes, tmp / "scene.glb")
+                render_png(meshes, tmp / "scene.png", title=f"{metrics['scenario']}: end of run")
+                scene = ["scene.glb", "scene.png"]
+            pngs = plot_3d_histories(histories, tmp, title=metrics["scenario"])
+            write_3d_report(metrics, pngs, tmp, scene_files=scene)
+            files += [*scene, "report.html", *[p.name for p in pngs]]
+        metrics = dict(metrics, outputs=files)
+        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2, default=_json_default))
+        old = None
+        if out.exists():
+            old = out.parent / f".{out.name}.old-{os.getpid()}"
+            out.rename(old)
+        tmp.rename(out)
+        if old is not None:
+            shutil.rmtree(old)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return str(value)

@@ -67,3 +67,23 @@ def test_plots_and_report(tmp_path):
     right = [w for w in metrics["wheels"] if w["side"] == "right"]
     assert all(w["outer"] for w in right)
     assert right[0]["max_derailment_coefficient"] == pytest.approx(55.0 / 140.0)
+
+
+def test_run_folder_is_written_aside_and_renamed(tmp_path):
+    """The folder appears whole under its name; an old one is replaced; a failure leaves the
+    old one as it was and no temporary folder behind."""
+    from trainsim3d.report.run3d import write_3d_run
+
+    h = _histories()
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "old.txt").write_text("previous run")
+    metrics = {"scenario": "t", "wheels": wheel_maxima(h)}
+    write_3d_run(out, h, metrics, plots=False)
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "wheels.csv"]
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]
+    bad = dict(h, v1_ws1_y_mm=np.zeros(2))
+    with pytest.raises(InputError):
+        write_3d_run(out, bad, metrics, plots=False)
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "wheels.csv"]
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]
