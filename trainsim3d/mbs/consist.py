@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from trainsim3d.contact import ContactGeometry, WheelsetTrack
-from trainsim3d.errors import InputError
+from trainsim3d.errors import InputError, SolverError
 from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
 from trainsim3d.mbs.rails import Rails
@@ -263,6 +263,8 @@ class Consist3d:
                                s_guess_m=self._lead_s)
         try:
             model.solve(self.settle_s + duration_s)
+        except SolverError as exc:
+            raise SolverError(f"{exc}; {self._state_at_failure()}") from None
         finally:
             if bar is not None:
                 bar.close()
@@ -270,6 +272,29 @@ class Consist3d:
         if not rows:
             raise InputError("3-D run: no samples after the settle")
         return {key: np.array([r[key] for r in rows]) for key in rows[0]}
+
+    def _state_at_failure(self) -> str:
+        """Where the model stood when the solve stopped: the body whose velocity departs most
+        from the consist's forward motion and the wheelset farthest off the track centre."""
+        model = self.model
+        try:
+            worst_body, worst_dv = "", -1.0
+            tangent = self.lead_tangent()
+            for name, body in model.bodies.items():
+                v = model.velocity(body)
+                dv = float(np.linalg.norm(v - self.speed_mps * tangent))
+                if not math.isfinite(dv):
+                    return f"body '{name}' has a non-finite velocity"
+                if dv > worst_dv:
+                    worst_body, worst_dv = name, dv
+            shifts = [(abs(self.rails.wheelset_relative_pose(model, ws)[0]), ws.body.name)
+                      for w in self.wagons for ws in w.wheelsets]
+            shift, ws_name = max(shifts)
+            return (f"largest departure from the forward motion: body '{worst_body}' "
+                    f"({worst_dv:.3g} m/s); largest wheelset lateral shift: '{ws_name}' "
+                    f"({1e3 * shift:.1f} mm)")
+        except Exception:  # the state itself may be unreadable after a failure
+            return "the state at the failure could not be read"
 
     def time_contacts(self) -> Callable[[], tuple[int, float]]:
         """Wrap every contact element's user function with a timer (for benchmarks).

@@ -356,6 +356,13 @@ class Rails:
         p = self._positions()
         rel = np.einsum("kji,kj->ki", self._frames, p - self._origin)
         lateral = rel[:, 1]
+        if self.irregularity is not None:
+            # the contact table is relative to the rails: take off their mean lateral offset
+            # (last step's values, 1 cm behind), else a wheelset following an alignment
+            # irregularity of 15 mm counted as derailed at 20 mm off the ideal centre line
+            lateral = lateral - np.array([0.5 * (seat.irregularity("left")[0]
+                                                 + seat.irregularity("right")[0])
+                                          for seat in self._seats])
         out = (lateral < self._limits[:, 0]) | (lateral > self._limits[:, 1])
         if out.any():
             k = int(np.flatnonzero(out)[0])
