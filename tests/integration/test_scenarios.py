@@ -13,7 +13,10 @@ from trainsim3d.longitudinal.worst import worst_couplers
 from trainsim3d.params.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+# batch files (a [batch] section) live beside the scenarios; tests/integration/test_batch.py
+# expands each of them
+SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.toml")
+                   if "\n[batch]" not in "\n" + p.read_text())
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)

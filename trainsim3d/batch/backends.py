@@ -1,0 +1,166 @@
+"""Where the runs of a batch execute (one registry, ``BACKENDS``).
+
+* ``serial``: one after the other in the calling process;
+* ``processes``: a pool of worker processes (``concurrent.futures`` with the spawn start
+  method), one per core unless ``workers`` says otherwise;
+* ``dask``: Dask distributed, on a ``LocalCluster`` of ``workers`` single-threaded worker
+  processes started on 127.0.0.1, or on a running cluster whose scheduler address
+  (``tcp://HOST:PORT``) is given. Workers of a remote cluster must see the output folder at the
+  same path (a shared file system) and have trainsim3d installed.
+
+Each backend is a context manager with ``workers`` (how many runs go at once), ``imap(tasks)``
+yielding ``(task, outcome or exception)`` as runs finish, and ``cancel()`` for what has not
+started.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Iterator
+
+from trainsim3d.batch.execute import RunTask, execute_run
+from trainsim3d.errors import InputError, unknown_name_error
+
+
+def cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+class SerialBackend:
+    """Runs in the calling process, in order."""
+
+    name = "serial"
+
+    def __init__(self, *, workers: int | None = None, scheduler: str | None = None):
+        if scheduler:
+            raise InputError("--scheduler goes with --backend dask")
+        self.workers = 1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def imap(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, object]]:
+        for task in tasks:
+            try:
+                yield task, execute_run(task)
+            except Exception as exc:  # noqa: BLE001 - reported as that run's failure
+                yield task, exc
+
+    def cancel(self) -> None:
+        return None
+
+
+class ProcessBackend:
+    """A spawn-started process pool, one worker per core by default."""
+
+    name = "processes"
+
+    def __init__(self, *, workers: int | None = None, scheduler: str | None = None):
+        if scheduler:
+            raise InputError("--scheduler goes with --backend dask")
+        self.workers = workers or cores()
+        self._pool = None
+        self._futures: dict = {}
+
+    def __enter__(self):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self._pool = ProcessPoolExecutor(max_workers=self.workers,
+                                         mp_context=multiprocessing.get_context("spawn"))
+        return self
+
+    def __exit__(self, *exc):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        return False
+
+    def imap(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, object]]:
+        from concurrent.futures import as_completed
+
+        self._futures = {self._pool.submit(execute_run, task): task for task in tasks}
+        for future in as_completed(self._futures):
+            exc = future.exception()
+            yield self._futures[future], exc if exc is not None else future.result()
+
+    def cancel(self) -> None:
+        for future in self._futures:
+            future.cancel()
+
+
+class DaskBackend:
+    """Dask distributed: a LocalCluster on loopback, or the cluster at ``scheduler``."""
+
+    name = "dask"
+
+    def __init__(self, *, workers: int | None = None, scheduler: str | None = None):
+        self.scheduler = scheduler
+        self.workers = workers or cores()
+        self._cluster = None
+        self._client = None
+        self._futures: list = []
+
+    def __enter__(self):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as exc:  # pragma: no cover - a dependency in pyproject
+            raise InputError(f"--backend dask needs dask[distributed]: {exc}") from None
+        if self.scheduler:
+            try:
+                self._client = Client(self.scheduler, timeout="30s")
+            except (OSError, TimeoutError) as exc:
+                raise InputError(f"--scheduler {self.scheduler}: cannot connect ({exc})") from None
+            self._client.wait_for_workers(1, timeout=60)
+            self.workers = sum(w.get("nthreads", 1)
+                               for w in self._client.scheduler_info()["workers"].values())
+        else:
+            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                         processes=True, host="127.0.0.1",
+                                         dashboard_address=None)
+            self._client = Client(self._cluster)
+        return self
+
+    def __exit__(self, *exc):
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+        return False
+
+    def imap(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, object]]:
+        from distributed import as_completed
+
+        tasks = list(tasks)
+        if not tasks:
+            return
+        self._futures = self._client.map(execute_run, tasks, pure=False,
+                                         key=[f"trainsim3d-run-{t.run_id}-{os.getpid()}"
+                                              for t in tasks])
+        by_key = {f.key: t for f, t in zip(self._futures, tasks)}
+        for future in as_completed(self._futures):
+            task = by_key[future.key]
+            try:
+                yield task, future.result()
+            except Exception as exc:  # noqa: BLE001 - the run's (or its worker's) failure
+                yield task, exc
+
+    def cancel(self) -> None:
+        if self._futures:
+            self._client.cancel(self._futures)
+
+
+BACKENDS = {"serial": SerialBackend, "processes": ProcessBackend, "dask": DaskBackend}
+
+
+def open_backend(name: str, *, workers: int | None = None, scheduler: str | None = None):
+    """The backend registered as *name* (not yet entered)."""
+    if name not in BACKENDS:
+        raise unknown_name_error("backend", name, BACKENDS, where="--backend")
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers: expected an integer >= 1, got {workers}")
+    return BACKENDS[name](workers=workers, scheduler=scheduler)
