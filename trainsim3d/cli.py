@@ -17,6 +17,8 @@ from trainsim3d.errors import TrainsimError
 # command words -> (module, help). Nested commands ("track plot") are written with a space.
 COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("trainsim3d.commands.run", "run a scenario file and write its results and report"),
+    "batch": ("trainsim3d.commands.batch", "run a scenario batch into a resumable results store"),
+    "report": ("trainsim3d.commands.report", "write the HTML report of a batch output folder"),
     "replay": ("trainsim3d.commands.replay", "simulate a measured-run package as it declares"),
     "diagnose": ("trainsim3d.validation.cli", "explain where a simulation departs from a record"),
     "track plot": ("trainsim3d.track.cli", "draw a route: plan, curvature, cant, profile"),

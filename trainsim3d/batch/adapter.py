@@ -176,6 +176,7 @@ def load_scenario_with_overrides(scenario_path: Path, overrides: Mapping[str, ob
             if route_path.is_file():
                 tables["scenario"]["route"] = str(route_path)
         written: dict[str, str] = {}
+        sources: dict[str, Path] = {}
         for entry in tables.get("consist", []):
             name = entry.get("vehicle")
             if not isinstance(name, str):
@@ -188,6 +189,7 @@ def load_scenario_with_overrides(scenario_path: Path, overrides: Mapping[str, ob
                     target.parent.mkdir(exist_ok=True)
                     target.write_text(_toml_text(vehicle_tables))
                     written[name] = str(target)
+                    sources[str(target)] = source
                 entry["vehicle"] = written[name]
             elif name.endswith(".toml"):
                 entry["vehicle"] = str(_vehicle_file(name, scenario_path))
@@ -196,7 +198,9 @@ def load_scenario_with_overrides(scenario_path: Path, overrides: Mapping[str, ob
         try:
             return load_scenario(path)
         except InputError as exc:
-            text = str(exc).replace(str(path), where).replace(str(tmp_dir), "<overridden>")
+            text = str(exc).replace(str(path), where)
+            for target, source in sources.items():
+                text = text.replace(target, f"{source} with overrides")
             raise InputError(text) from None
 
 
