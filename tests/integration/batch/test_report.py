@@ -1,0 +1,73 @@
+"""The batch report: files, links, plots, and a render in headless Chromium."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from trainsim3d.batch import load_batch
+from trainsim3d.cli import main
+
+from .helpers import ROOT
+
+ARTIFACTS = ROOT / "tests" / "artifacts"
+
+
+def _chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome", "headless_shell"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def test_every_shipped_batch_file_expands_or_is_refused_clearly():
+    files = [p for p in sorted((ROOT / "scenarios").glob("*.toml"))
+             if "\n[batch]" in "\n" + p.read_text()]
+    assert any(p.name == "batch_smoke.toml" for p in files)
+    for path in files:
+        if 'fidelity = "1d"' in path.read_text():
+            runs = load_batch(path).runs()
+            assert runs and len({r.run_id for r in runs}) == len(runs), path
+        else:
+            from trainsim3d.errors import InputError
+
+            with pytest.raises(InputError, match="not built yet"):
+                load_batch(path)
+
+
+def test_smoke_batch_report_renders_in_headless_chromium(tmp_path):
+    out = tmp_path / "smoke"
+    assert main(["batch", str(ROOT / "scenarios" / "batch_smoke.toml"), "-o", str(out),
+                 "--backend", "serial", "--no-progress"]) == 0
+    assert main(["report", str(out)]) == 0
+    page = (out / "report.html").read_text()
+    assert page.count('href="runs/') == 8
+    for link in __import__("re").findall(r'href="(runs/[0-9a-f]+/report\.html)"', page):
+        assert (out / link).is_file()
+    pngs = sorted((out / "plots").glob("*.png"))
+    # 6 scalar metrics x 2 varied parameters
+    assert len(pngs) == 12 and all(f'src="plots/{p.name}"' in page for p in pngs)
+    chromium = _chromium()
+    if chromium is None:
+        pytest.skip("no chromium binary (apt-get install chromium) to render the report")
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = ARTIFACTS / "batch_smoke_report.png"
+    shot.unlink(missing_ok=True)
+    subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu",
+                    "--hide-scrollbars", "--window-size=1300,1600", f"--screenshot={shot}",
+                    (out / "report.html").as_uri()], capture_output=True, timeout=120,
+                   cwd=tmp_path)
+    print(f"batch report screenshot: {shot}")
+    assert shot.is_file()
+    import matplotlib.image
+
+    image = matplotlib.image.imread(shot)
+    # the page drew its images: many distinct colours, not a blank or error page
+    assert image.shape[0] >= 1000
+    colours = np.unique((image[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
+    assert len(colours) > 200, len(colours)
