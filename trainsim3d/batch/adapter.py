@@ -235,12 +235,13 @@ def run_1d(scenario_path: Path, overrides: Mapping[str, object]) -> tuple[object
     from trainsim3d.longitudinal.worst import worst_couplers
 
     scenario = load_scenario_with_overrides(scenario_path, overrides)
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     result = solve(scenario.model, scenario.controls, duration_s=scenario.duration_s,
                    start_position_m=scenario.start_position_m,
                    start_speed_mps=scenario.start_speed_mps, dt_s=scenario.dt_s,
                    output_interval_s=scenario.output_interval_s)
     wall_s = time.perf_counter() - started
+    cpu_s = time.process_time() - cpu_started
     for name in ("speed_mps", "position_m", "coupler_force_n"):
         if not np.all(np.isfinite(getattr(result, name))):
             raise SolverError(f"{scenario_path}: non-finite {name} in the solution (diverged)")
@@ -262,7 +263,7 @@ def run_1d(scenario_path: Path, overrides: Mapping[str, object]) -> tuple[object
         "train_mass_t": scenario.model.total_mass_kg / 1000.0,
         "train_length_m": scenario.model.length_m,
         "duration_s": scenario.duration_s, "dt_s": result.dt_s, "steps": result.steps,
-        "wall_s": wall_s, "final_lead_speed_kmh": scalars["final_speed_kmh"],
+        "wall_s": wall_s, "cpu_s": cpu_s, "final_lead_speed_kmh": scalars["final_speed_kmh"],
         "lead_distance_m": scalars["lead_distance_m"],
         "lead_left_route": bool(lead_end > scenario.route.end_m),
         "worst_tension": t.as_dict() if t else None,
