@@ -5,7 +5,8 @@ Layout::
     [meta]        name, source, description
     [batch]       scenario (a name in scenarios/ or a path relative to the batch file),
                   fidelity ("1d"; "3d" and "mixed" are refused until those runs exist),
-                  timeout_s (optional per-run limit)
+                  timeout_s (optional per-run limit), criteria (names registered in
+                  trainsim3d.metrics.criteria: their limits join [[limits]])
     [fixed]       "dotted.key" = value: overrides applied to every run
     [vary]        "dotted.key" = [v1, v2, ...] or {start, stop, step} or {start, stop, num}:
                   the full factorial of all entries
@@ -51,7 +52,8 @@ META = (Field("name", "str"), Field("source", "str", required=False, default="")
         Field("description", "str", required=False, default=""))
 BATCH = (Field("scenario", "str"),
          Field("fidelity", "str", required=False, default="1d", choices=FIDELITIES),
-         Field("timeout_s", required=False, default=None, min=0.0, min_inclusive=False))
+         Field("timeout_s", required=False, default=None, min=0.0, min_inclusive=False),
+         Field("criteria", "any", required=False, default=()))
 STATISTICS = (Field("confidence", required=False, default=0.95, min=0.5, max=0.9999),
               Field("target_width", required=False, default=None, min=0.0,
                     min_inclusive=False, max=1.0),
@@ -145,6 +147,26 @@ class BatchSpec:
                 runs.append(RunSpec(index=len(runs), run_id=run_id(inputs, version),
                                     overrides=overrides, varied=varied, sample=s))
         return runs
+
+
+def criteria_limits(names, *, where: str) -> tuple[Limit, ...]:
+    """The limits of the named criteria of :mod:`trainsim3d.metrics.criteria`, with the
+    source and whether the value is confirmed or recalled."""
+    from trainsim3d.metrics.criteria import CRITERIA
+    from trainsim3d.errors import unknown_name_error
+
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) for n in names):
+        raise InputError(f"{where}: expected a list of criterion names, got {names!r}")
+    limits = []
+    for name in names:
+        if name not in CRITERIA:
+            raise unknown_name_error("criterion", name, CRITERIA, where=where)
+        for lim in CRITERIA[name].limits:
+            limits.append(Limit(metric=lim.metric, value=lim.value,
+                                direction="above" if lim.upper else "below",
+                                source=f"{name}: {lim.source} ({lim.evaluation}; "
+                                       f"{lim.status})"))
+    return tuple(limits)
 
 
 def run_id(inputs: dict, version: str) -> str:
@@ -266,6 +288,7 @@ def load_batch(name_or_path: str | Path) -> BatchSpec:
         raise InputError(f"{where}: limits must be given as [[limits]] tables")
     limits = tuple(Limit(**check_table(item, LIMIT, where=f"{where} [[limits]] #{i}"))
                    for i, item in enumerate(limits_raw, start=1))
+    limits += criteria_limits(batch["criteria"], where=f"{where} [batch] criteria")
     spec = BatchSpec(path=path, name=meta["name"], source=meta["source"],
                      description=meta["description"], scenario_path=scenario_path,
                      fidelity=batch["fidelity"], timeout_s=batch["timeout_s"], fixed=fixed,

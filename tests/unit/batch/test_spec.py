@@ -111,3 +111,18 @@ def test_three_d_fidelity_is_refused_until_it_exists(tmp_path):
     (tmp_path / "x.toml").write_text(path)
     with pytest.raises(InputError, match="fidelity: '3d' runs need the 3-D vehicles"):
         load_batch(tmp_path / "x.toml")
+
+
+def test_criteria_give_limits_with_their_source(tmp_path):
+    from trainsim3d.metrics.criteria import CRITERIA
+
+    text = _batch(tmp_path, "").read_text().replace(
+        "[batch]\n", '[batch]\ncriteria = ["GB/T5599-2019"]\n')
+    (tmp_path / "c.toml").write_text(text)
+    limits = load_batch(tmp_path / "c.toml").limits
+    published = CRITERIA["GB/T5599-2019"].limits
+    assert [(l.metric, l.value) for l in limits] == [(l.metric, l.value) for l in published]
+    assert all("GB/T5599-2019" in l.source for l in limits)
+    (tmp_path / "d.toml").write_text(text.replace("GB/T5599-2019", "GB5599"))
+    with pytest.raises(InputError, match="unknown criterion 'GB5599'"):
+        load_batch(tmp_path / "d.toml")
