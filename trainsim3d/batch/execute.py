@@ -79,7 +79,8 @@ def compute_into(task: RunTask, folder: Path) -> None:
             "worst_tension": summary["worst_tension"],
             "worst_compression": summary["worst_compression"],
             "top_couplers": summary["top_couplers"], "energy_j": summary["energy_j"],
-            "wall_s": summary["wall_s"], "cpu_s": summary["cpu_s"], "steps": summary["steps"], "dt_s": summary["dt_s"],
+            "wall_s": summary["wall_s"], "cpu_s": summary["cpu_s"], "steps": summary["steps"],
+            "dt_s": summary["dt_s"],
             "pid": os.getpid(), "host": socket.gethostname()})
         if task.run_report:
             from trainsim3d.report.run_report import write_run_report

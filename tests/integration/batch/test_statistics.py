@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import pytest
 
 from trainsim3d.batch import load_batch, run_batch, store
 from trainsim3d.cli import main
