@@ -17,7 +17,7 @@ Layout::
                   crossed with the grid of [vary] x [zip]
     [statistics]  confidence (0.95), target_width (width of the exceedance interval at which
                   sampling stops), first (runs before the first check), step (runs per round);
-                  the budget is [sample] count
+                  the budget is [sample] count; no [vary]/[zip] grid with it
     [[limits]]    metric, value, direction ("above": exceeded when metric > value, or
                   "below"), source: the criteria drawn on the plots and counted by statistics
 
@@ -281,6 +281,9 @@ def load_batch(name_or_path: str | Path) -> BatchSpec:
     if "statistics" in raw:
         if not samples:
             raise InputError(f"{where} [statistics]: needs random samples ([sample])")
+        if grid:
+            raise InputError(f"{where} [statistics]: the exceedance probability is of one study "
+                             "point; give no [vary]/[zip] grid (one batch file per point)")
         statistics = check_table(tables["statistics"], STATISTICS,
                                  where=f"{where} [statistics]")
     limits_raw = raw.get("limits", [])

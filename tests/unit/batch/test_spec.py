@@ -126,3 +126,16 @@ def test_criteria_give_limits_with_their_source(tmp_path):
     (tmp_path / "d.toml").write_text(text.replace("GB/T5599-2019", "GB5599"))
     with pytest.raises(InputError, match="unknown criterion 'GB5599'"):
         load_batch(tmp_path / "d.toml")
+
+
+def test_statistics_refuses_a_grid(tmp_path):
+    path = _batch(tmp_path, '''[vary]
+"scenario.duration_s" = [1.0, 2.0]
+[sample]
+count = 5
+seed = 1
+"scenario.start_speed_kmh" = {distribution = "uniform", low = 50.0, high = 60.0}
+[statistics]
+target_width = 0.1''')
+    with pytest.raises(InputError, match="one study point"):
+        load_batch(path)
