@@ -5,6 +5,9 @@ A run that raises (bad input, a diverged solve, any exception) is recorded as fa
 reason. With a time limit the run is computed in a forked child process that is killed when
 the limit passes (recorded as failed, kind "timeout"); a child that dies (e.g. killed by a
 signal) is recorded as failed too. Without a limit the run is computed in the worker itself.
+Before its first fork a worker solves a short piece of the run itself, so that the compiled
+kernels are in its memory and each child inherits them instead of loading them again (which
+would count against the child's limit).
 """
 
 from __future__ import annotations
@@ -111,8 +114,28 @@ def _outcome(task: RunTask, status: str, *, started: float, skipped: bool = Fals
             "wall_s": time.perf_counter() - started, "pid": os.getpid()}
 
 
+_WARM = False
+
+
+def _warm_up(task: RunTask) -> None:
+    """Once per process: solve the run's scenario over one output interval in this process
+    (errors ignored: the real run reports them)."""
+    global _WARM
+    if _WARM:
+        return
+    _WARM = True
+    from trainsim3d.batch.adapter import run_1d
+
+    try:
+        run_1d(Path(task.scenario_path), {**task.overrides, "scenario.duration_s": 0.1,
+                                          "scenario.output_interval_s": 0.05})
+    except Exception:  # noqa: BLE001 - only a warm-up
+        pass
+
+
 def _in_child(task: RunTask, folder: Path, limit_s: float) -> tuple[str, str] | None:
     """Compute in a forked child; return (kind, error) if it timed out or died."""
+    _warm_up(task)
     pid = os.fork()
     if pid == 0:  # child: compute, then leave without running the parent's exit handlers
         code = 0

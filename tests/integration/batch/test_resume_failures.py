@@ -99,3 +99,16 @@ def test_fail_fast_stops_at_the_first_failure(failing_batch, tmp_path, capsys):
     # grid order: the first run (4 s, 500 kg) diverges and stops the batch
     assert len(rows) < 6 and sum(r["status"] == "failed" for r in rows) == 1
     assert "--fail-fast" in capsys.readouterr().err
+
+
+def test_failures_recorded_alike_on_a_dask_cluster(failing_batch, tmp_path):
+    # the time limit works in Dask's worker threads too (forked child per run)
+    outcomes = {}
+    for backend in ("serial", "dask"):
+        out = tmp_path / backend
+        outcome = run_batch(load_batch(failing_batch), out, backend=backend, workers=2,
+                            timeout_s=1.0, progress=False, run_report=False)
+        assert outcome.total == 6 and len(outcome.failed) == 5
+        outcomes[backend] = {r["run_id"]: (r["status"], r["error"])
+                             for r in store.read_index(out)}
+    assert outcomes["serial"] == outcomes["dask"]
