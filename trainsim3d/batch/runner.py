@@ -95,7 +95,8 @@ def _execute(backend, tasks: list[RunTask], outdir: Path, outcome: BatchOutcome,
             status = store.write_failure(outdir, task.run_id, error=error, kind="worker",
                                          inputs={"run_id": task.run_id,
                                                  "overrides": task.overrides,
-                                                 "varied": task.varied})
+                                                 "varied": task.varied,
+                                                 "code_version": task.code_version})
             result = {"run_id": task.run_id, "status": status, "error": error}
         outcome.computed += 1
         if result["status"] != "done":

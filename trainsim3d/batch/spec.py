@@ -122,6 +122,11 @@ class BatchSpec:
         n = self.sample_count if sample_count is None else sample_count
         return self.grid_size * (max(n, 1) if self.samples else 1)
 
+    def sample(self, i: int) -> dict:
+        """The values of sample *i* (from ``numpy.random.default_rng([seed, i])``)."""
+        rng = np.random.default_rng([self.sample_seed, i])
+        return {k: draw(d, rng) for k, d in self.samples.items()}
+
     def runs(self, sample_count: int | None = None) -> list[RunSpec]:
         """The concrete runs, grid-major then sample; ``sample_count`` (at most the file's
         count) gives the first samples only, as the stopping rule asks for them."""
@@ -139,8 +144,7 @@ class BatchSpec:
             for s in sample_ids:
                 varied = dict(point)
                 if s is not None:
-                    rng = np.random.default_rng([self.sample_seed, s])
-                    varied.update({k: draw(d, rng) for k, d in self.samples.items()})
+                    varied.update(self.sample(s))
                 overrides = {**self.fixed, **varied}
                 inputs = adapter.resolved_inputs(self.scenario_path, overrides,
                                                  where=str(self.path))

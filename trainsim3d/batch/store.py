@@ -33,7 +33,7 @@ from pathlib import Path
 MANIFEST = "manifest.json"
 TMP_PREFIX = ".tmp-"
 TRASH_PREFIX = ".trash-"
-BASE_COLUMNS = ("run_id", "status", "error")
+BASE_COLUMNS = ("run_id", "status", "error", "code_version", "current")
 
 
 def runs_dir(outdir: Path) -> Path:
@@ -143,7 +143,8 @@ def read_record(folder: Path) -> dict | None:
     if status is None:
         return None
     inputs = read_json(folder / "inputs.json")
-    row = {"run_id": folder.name, "status": status, "error": ""}
+    row = {"run_id": folder.name, "status": status, "error": "",
+           "code_version": inputs.get("code_version", "")}
     row.update({key: value for key, value in inputs.get("varied", {}).items()})
     if status == "done":
         metrics = read_json(folder / "metrics.json")
@@ -184,13 +185,20 @@ def _column(values: list):
 def rebuild_index(outdir: Path) -> Path:
     """Write ``OUTDIR/index.parquet`` from the run folders (atomically); return its path.
 
-    Columns: run_id, status, error, then every varied key and every scalar metric met in any
+    Columns: run_id, status, error, code_version, current (the run belongs to the batch as
+    last expanded in batch.json: runs of an earlier code version or batch file stay in the
+    store but are not current), then every varied key and every scalar metric met in any
     folder (absent values are null, e.g. the metrics of a failed run).
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     rows = read_records(outdir)
+    listed = None
+    if (Path(outdir) / "batch.json").is_file():
+        listed = {r["run_id"] for r in read_json(Path(outdir) / "batch.json").get("runs", [])}
+    for row in rows:
+        row["current"] = listed is None or row["run_id"] in listed
     columns = list(BASE_COLUMNS)
     for row in rows:
         columns += [k for k in row if k not in columns]

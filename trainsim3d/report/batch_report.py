@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 
 MAX_LINES = 6  # a second varied parameter with at most this many values gives one line each
-BASE = ("run_id", "status", "error")
+BASE = ("run_id", "status", "error", "code_version", "current")
 
 
 def _is_number(value) -> bool:

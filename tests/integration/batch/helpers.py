@@ -32,6 +32,17 @@ TWENTY = ('"scenario.start_speed_kmh" = {start = 40.0, stop = 80.0, step = 10.0}
           '"driving.2.brake_pipe_reduction_kpa" = [50.0, 80.0, 110.0, 140.0]')
 
 
+FAILING = ('"scenario.start_speed_kmh" = [60.0]\n'
+           '"scenario.duration_s" = [4.0, 3000.0]\n'
+           '"vehicles.hxd2.vehicle.mass_kg" = [500.0, 126000.0, -1.0]')
+
+
+def write_failing_batch(path: Path) -> Path:
+    """Six runs: mass 500 kg at dt 0.05 s diverges, -1 kg is refused by the vehicle loader,
+    3000 s simulated exceeds a 1 s limit (about 2 s of computing), 4 s with 126 t is fine."""
+    return write_batch(path, vary=FAILING, fixed='"scenario.dt_s" = 0.05')
+
+
 def run_arrays(outdir: Path) -> dict:
     """run_id -> (scalars, time-history columns) of every run folder."""
     out = {}

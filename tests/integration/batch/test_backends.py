@@ -1,5 +1,6 @@
 """A batch of 20 short 1-D runs is bit-identical serially, on the process pool, on a Dask
-LocalCluster and on a Dask scheduler + worker started here as separate processes."""
+LocalCluster and on a Dask scheduler + worker started here as separate processes; failed runs
+are recorded alike on the cluster."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ import pytest
 
 from trainsim3d.batch import load_batch, run_batch, store
 
-from .helpers import TWENTY, assert_bit_identical, run_arrays, write_batch
+from .helpers import (TWENTY, assert_bit_identical, run_arrays, write_batch,
+                      write_failing_batch)
 
 
 @pytest.fixture(scope="module")
@@ -77,6 +79,19 @@ def test_dask_scheduler_and_worker_processes(twenty, tmp_path):
         pids = {store.read_json(out / "runs" / r / "metrics.json").get("pid")
                 for r in reference}
         assert os.getpid() not in pids
+        # failed runs (diverged, bad input, over the time limit in a Dask worker thread) are
+        # recorded as they are serially
+        failing = load_batch(write_failing_batch(tmp_path / "failing.toml"))
+        records = {}
+        for name, kwargs in (("serial", {"backend": "serial"}),
+                             ("cluster", {"backend": "dask", "scheduler": address})):
+            out = tmp_path / f"failing-{name}"
+            outcome = run_batch(failing, out, timeout_s=1.0, progress=False, run_report=False,
+                                **kwargs)
+            assert outcome.total == 6 and len(outcome.failed) == 5
+            records[name] = {r["run_id"]: (r["status"], r["error"])
+                             for r in store.read_index(out)}
+        assert records["serial"] == records["cluster"]
     finally:
         for proc in (worker, scheduler):
             if proc is not None:

@@ -13,7 +13,7 @@ import pytest
 from trainsim3d.batch import load_batch, run_batch, store
 from trainsim3d.cli import main
 
-from .helpers import ROOT, TWENTY, write_batch
+from .helpers import ROOT, TWENTY, write_batch, write_failing_batch
 
 
 def _done_ids(outdir) -> set[str]:
@@ -50,6 +50,7 @@ def test_killed_batch_resumes_without_recomputing(tmp_path):
     rows = store.read_index(out)
     ids = [row["run_id"] for row in rows]
     assert len(ids) == 20 == len(set(ids)) and all(row["status"] == "done" for row in rows)
+    assert all(row["current"] for row in rows)
     assert {r.run_id for r in load_batch(batch).runs()} == set(ids)
     assert not [p for p in (out / "runs").iterdir() if p.name.startswith(".")]
     # a third pass computes nothing
@@ -57,16 +58,9 @@ def test_killed_batch_resumes_without_recomputing(tmp_path):
     assert again.computed == 0 and again.skipped == 20
 
 
-FAILING = ('"scenario.start_speed_kmh" = [60.0]\n'
-           '"scenario.duration_s" = [4.0, 3000.0]\n'
-           '"vehicles.hxd2.vehicle.mass_kg" = [500.0, 126000.0, -1.0]')
-
-
 @pytest.fixture()
 def failing_batch(tmp_path):
-    # six runs: mass 500 kg at dt 0.05 s diverges, -1 kg is refused by the vehicle loader,
-    # 3000 s simulated exceeds a 1 s limit (about 2 s of computing), and 4 s with 126 t is fine
-    return write_batch(tmp_path / "f.toml", vary=FAILING, fixed='"scenario.dt_s" = 0.05')
+    return write_failing_batch(tmp_path / "f.toml")
 
 
 def test_failed_runs_are_recorded_and_the_batch_goes_on(failing_batch, tmp_path, capsys):
@@ -100,15 +94,3 @@ def test_fail_fast_stops_at_the_first_failure(failing_batch, tmp_path, capsys):
     assert len(rows) < 6 and sum(r["status"] == "failed" for r in rows) == 1
     assert "--fail-fast" in capsys.readouterr().err
 
-
-def test_failures_recorded_alike_on_a_dask_cluster(failing_batch, tmp_path):
-    # the time limit works in Dask's worker threads too (forked child per run)
-    outcomes = {}
-    for backend in ("serial", "dask"):
-        out = tmp_path / backend
-        outcome = run_batch(load_batch(failing_batch), out, backend=backend, workers=2,
-                            timeout_s=1.0, progress=False, run_report=False)
-        assert outcome.total == 6 and len(outcome.failed) == 5
-        outcomes[backend] = {r["run_id"]: (r["status"], r["error"])
-                             for r in store.read_index(out)}
-    assert outcomes["serial"] == outcomes["dask"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -68,11 +69,15 @@ def test_sampled_exceedance_recovered_within_its_interval(tmp_path):
                 f'"{ROOT / "scenarios" / "short_braking_7.toml"}"\n[sample]\ncount = {n}\n'
                 'seed = SEED\n"scenario.start_speed_kmh" = '
                 '{distribution = "normal", mean = 60.0, std = 2.0}\n')
+    path = tmp_path / "s.toml"
+    path.write_text(template.replace("SEED", "0"))
+    spec = load_batch(path)
+    # the expansion draws its runs' values with spec.sample (checked here on the first batch)
+    assert [r.varied for r in spec.runs()] == [spec.sample(i) for i in range(n)]
     covered = 0
     for seed in range(batches):
-        path = tmp_path / "s.toml"
-        path.write_text(template.replace("SEED", str(seed)))
-        values = [r.varied[limit.metric] for r in load_batch(path).runs()]
+        batch = replace(spec, sample_seed=seed)
+        values = [batch.sample(i)[limit.metric] for i in range(n)]
         estimate = exceedance(limit.exceeded(values))
         covered += estimate["lower"] <= p_true <= estimate["upper"]
     observed = covered / batches
