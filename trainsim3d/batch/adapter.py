@@ -1,10 +1,12 @@
 """Private adapter to the scenario layer: load a scenario file with dotted-key overrides and
 run it in 1-D.
 
-This stands in for ``trainsim3d.scenario.load_scenario(path, overrides=...)`` and
-``run_scenario`` until that module exists; it uses today's
+Where ``trainsim3d.scenario`` (``load_scenario(path, overrides=...)``, ``run_scenario``) is
+installed, loading and running go through it. Until then this module does the same with
 ``trainsim3d.params.scenario.load_scenario``, ``longitudinal.solver.solve`` and
-``longitudinal.worst``. Overrides it understands:
+``longitudinal.worst``; that fallback goes away when the scenario layer lands. The run ids'
+input digest (:func:`resolved_inputs`) applies the overrides below either way. Overrides
+understood here:
 
 * ``meta.KEY``, ``scenario.KEY``, ``brakes.KEY``: a key of that section;
 * ``consist.N.KEY``, ``driving.N.KEY``, ``faults.N.KEY``: a key of the N-th (1-based) entry;
@@ -31,31 +33,51 @@ from trainsim3d.params.schema import read_toml
 SECTION_KEYS = ("meta", "scenario", "brakes", "window", "output")
 LIST_KEYS = ("consist", "driving", "faults")
 PREFIXES = SECTION_KEYS + LIST_KEYS + ("vehicles",)
+# the scalars of a 1-D run's summary that go into the index (signs as in the summary:
+# compression negative)
+SCALAR_KEYS = ("max_tension_kN", "max_compression_kN", "worst_tension_coupler",
+               "worst_compression_coupler", "final_speed_kmh", "lead_distance_m")
+
+
+def scenario_layer():
+    """The ``trainsim3d.scenario`` module, or ``None`` where it does not exist yet."""
+    try:
+        import trainsim3d.scenario as layer
+    except ModuleNotFoundError as exc:
+        if exc.name != "trainsim3d.scenario":
+            raise
+        return None
+    return layer
+
+
+def _loader():
+    layer = scenario_layer()
+    if layer is not None:
+        return layer
+    import trainsim3d.params.scenario as loader
+
+    return loader
 
 
 def find_scenario(name_or_path: str | Path, *, where: str = "") -> Path:
-    from trainsim3d.params.scenario import find_scenario_file
-
     try:
-        return find_scenario_file(name_or_path).resolve()
+        return _loader().find_scenario_file(name_or_path).resolve()
     except InputError as exc:
         raise InputError(f"{where}: {exc}" if where else str(exc)) from None
 
 
 def _vehicle_file(name: str, scenario_path: Path) -> Path:
-    from trainsim3d.params.scenario import resolve_path
     from trainsim3d.params.vehicles import find_vehicle_file
 
     if name.endswith(".toml"):
-        return resolve_path(name, scenario_path).resolve()
+        return _loader().resolve_path(name, scenario_path).resolve()
     return find_vehicle_file(name).resolve()
 
 
 def _route_file(route: str, scenario_path: Path) -> Path:
-    from trainsim3d.params.scenario import resolve_path
     from trainsim3d.track.routes import resolve_route_path
 
-    path = resolve_path(route, scenario_path)
+    path = _loader().resolve_path(route, scenario_path)
     return (path if path.is_file() else resolve_route_path(route)).resolve()
 
 
@@ -160,7 +182,10 @@ def _toml_text(tables: dict) -> str:
 
 
 def load_scenario_with_overrides(scenario_path: Path, overrides: Mapping[str, object]):
-    """The ``Scenario`` of ``params.scenario.load_scenario`` with the overrides applied."""
+    """The ``Scenario`` of the scenario file with the overrides applied."""
+    layer = scenario_layer()
+    if layer is not None:
+        return layer.load_scenario(Path(scenario_path), overrides=dict(overrides))
     from trainsim3d.params.scenario import load_scenario
 
     scenario_path = Path(scenario_path).resolve()
@@ -218,44 +243,51 @@ def _apply_vehicle(raw: dict, sections: dict) -> tuple[dict, None]:
 def run_1d(scenario_path: Path, overrides: Mapping[str, object]) -> tuple[object, dict, dict]:
     """Load and solve one 1-D run; return (result, scalars, run summary).
 
-    ``scalars`` are the scenario layer's summary numbers: ``max_tension_kN``,
-    ``max_compression_kN`` (magnitude, >= 0), ``worst_tension_coupler``,
-    ``worst_compression_coupler`` (1-based), ``final_speed_kmh`` (lead vehicle),
-    ``lead_distance_m``. The run summary has the layout of ``trainsim3d run``'s summary.json,
-    which the run report reads.
+    ``scalars`` are :data:`SCALAR_KEYS` of the run summary (``max_compression_kN`` is
+    negative, ``None`` without couplers), the summary has the layout of ``trainsim3d run``'s
+    summary.json, which the run report reads, plus ``cpu_s``. A solution with non-finite
+    values raises :class:`~trainsim3d.errors.SolverError`.
     """
-    import platform
     import time
 
     import numpy as np
 
-    from trainsim3d import __version__
     from trainsim3d.errors import SolverError
+
+    started, cpu_started = time.perf_counter(), time.process_time()
+    layer = scenario_layer()
+    if layer is not None:
+        run = layer.run_scenario(Path(scenario_path), overrides=dict(overrides), plots=False)
+        result, summary = run.result, dict(run.summary)
+    else:
+        result, summary = _run_1d_fallback(Path(scenario_path), overrides)
+    summary["cpu_s"] = time.process_time() - cpu_started
+    summary.setdefault("wall_s", time.perf_counter() - started)
+    for name in ("speed_mps", "position_m", "coupler_force_n"):
+        if not np.all(np.isfinite(getattr(result, name))):
+            raise SolverError(f"{scenario_path}: non-finite {name} in the solution (diverged)")
+    return result, {key: summary.get(key) for key in SCALAR_KEYS}, summary
+
+
+def _run_1d_fallback(scenario_path: Path, overrides: Mapping[str, object]) -> tuple:
+    """Solve with the longitudinal solver directly (until the scenario layer exists)."""
+    import platform
+    import time
+
+    from trainsim3d import __version__
     from trainsim3d.longitudinal.solver import solve
     from trainsim3d.longitudinal.worst import worst_couplers
 
     scenario = load_scenario_with_overrides(scenario_path, overrides)
-    started, cpu_started = time.perf_counter(), time.process_time()
+    started = time.perf_counter()
     result = solve(scenario.model, scenario.controls, duration_s=scenario.duration_s,
                    start_position_m=scenario.start_position_m,
                    start_speed_mps=scenario.start_speed_mps, dt_s=scenario.dt_s,
                    output_interval_s=scenario.output_interval_s)
     wall_s = time.perf_counter() - started
-    cpu_s = time.process_time() - cpu_started
-    for name in ("speed_mps", "position_m", "coupler_force_n"):
-        if not np.all(np.isfinite(getattr(result, name))):
-            raise SolverError(f"{scenario_path}: non-finite {name} in the solution (diverged)")
     worst = worst_couplers(result)
     t, c = worst["tension"], worst["compression"]
     lead_end = float(result.position_m[-1, 0])
-    scalars = {
-        "max_tension_kN": t.force_n / 1e3 if t else 0.0,
-        "max_compression_kN": -c.force_n / 1e3 if c else 0.0,
-        "worst_tension_coupler": t.coupler if t else 0,
-        "worst_compression_coupler": c.coupler if c else 0,
-        "final_speed_kmh": float(result.speed_mps[-1, 0] * 3.6),
-        "lead_distance_m": lead_end - scenario.start_position_m,
-    }
     summary = {
         "scenario": scenario.name, "scenario_file": str(scenario_path),
         "source": scenario.source, "route": str(scenario.route_path),
@@ -263,8 +295,14 @@ def run_1d(scenario_path: Path, overrides: Mapping[str, object]) -> tuple[object
         "train_mass_t": scenario.model.total_mass_kg / 1000.0,
         "train_length_m": scenario.model.length_m,
         "duration_s": scenario.duration_s, "dt_s": result.dt_s, "steps": result.steps,
-        "wall_s": wall_s, "cpu_s": cpu_s, "final_lead_speed_kmh": scalars["final_speed_kmh"],
-        "lead_distance_m": scalars["lead_distance_m"],
+        "wall_s": wall_s,
+        "max_tension_kN": t.force_n / 1e3 if t else None,
+        "max_compression_kN": c.force_n / 1e3 if c else None,
+        "worst_tension_coupler": t.coupler if t else None,
+        "worst_compression_coupler": c.coupler if c else None,
+        "final_speed_kmh": float(result.speed_mps[-1, 0] * 3.6),
+        "final_lead_speed_kmh": float(result.speed_mps[-1, 0] * 3.6),
+        "lead_distance_m": lead_end - scenario.start_position_m,
         "lead_left_route": bool(lead_end > scenario.route.end_m),
         "worst_tension": t.as_dict() if t else None,
         "worst_compression": c.as_dict() if c else None,
@@ -273,4 +311,4 @@ def run_1d(scenario_path: Path, overrides: Mapping[str, object]) -> tuple[object
                        "python": platform.python_version(), "settings": result.settings,
                        "inputs": scenario.raw},
     }
-    return result, scalars, summary
+    return result, summary
