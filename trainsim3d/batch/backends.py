@@ -112,7 +112,7 @@ class DaskBackend:
             raise InputError(f"--backend dask needs dask[distributed]: {exc}") from None
         if self.scheduler:
             try:
-                self._client = Client(self.scheduler, timeout="30s")
+                self._client = Client(self.scheduler, timeout="10s")
             except (OSError, TimeoutError) as exc:
                 raise InputError(f"--scheduler {self.scheduler}: cannot connect ({exc})") from None
             self._client.wait_for_workers(1, timeout=60)

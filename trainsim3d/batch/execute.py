@@ -183,6 +183,6 @@ def execute_run(task: RunTask) -> dict:
                                          inputs=_inputs(task))
             return _outcome(task, status, started=started, error=error if status != "done"
                             else "")
-    status = store.commit(tmp, outdir, task.run_id)
+    status = store.commit(tmp, outdir, run_id=task.run_id)
     return _outcome(task, status, started=started)
 

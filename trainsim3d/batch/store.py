@@ -89,7 +89,7 @@ def folder_status(folder: Path) -> str | None:
         return None
 
 
-def commit(tmp: Path, outdir: Path, run_id: str) -> str:
+def commit(tmp: Path, outdir: Path, *, run_id: str) -> str:
     """Rename a complete temporary folder to ``runs/<run_id>``.
 
     A finished run already there wins (the new copy is dropped: a run computed twice, e.g. after
@@ -119,7 +119,7 @@ def write_failure(outdir: Path, run_id: str, *, error: str, kind: str, inputs: d
                                       "kind": kind})
     write_json(tmp / "inputs.json", inputs)
     finish_manifest(tmp, run_id=run_id, status="failed")
-    return commit(tmp, outdir, run_id)
+    return commit(tmp, outdir, run_id=run_id)
 
 
 def clean_temporary(outdir: Path) -> int:

@@ -53,7 +53,7 @@ def _x_positions(values: list) -> tuple[list[float], list[str] | None]:
     return [float(labels.index(str(v))) for v in values], labels
 
 
-def plot_metric(rows: list[dict], metric: str, x_key: str, *, group_key: str | None,
+def plot_metric(rows: list[dict], metric: str, *, x_key: str, group_key: str | None,
                 limits: list[dict], path: Path) -> Path:
     """One PNG: *metric* of the finished runs against *x_key*, a line per *group_key* value
     (points only when the x values repeat within a line, e.g. random samples)."""
@@ -141,7 +141,7 @@ def write_batch_report(outdir: str | Path, *, batch: dict, rows: list[dict],
     for metric in metrics:
         for x_key in varied:
             name = f"{_slug(metric)}__vs__{_slug(x_key)}.png"
-            plot_metric(rows, metric, x_key, group_key=_group_key(rows, varied, x_key),
+            plot_metric(rows, metric, x_key=x_key, group_key=_group_key(rows, varied, x_key),
                         limits=limits, path=plots_dir / name)
             images.append((metric, x_key, f"plots/{name}"))
     n_done = sum(1 for r in rows if r.get("status") == "done")

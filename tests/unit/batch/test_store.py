@@ -11,7 +11,7 @@ def _done(outdir, run_id, value, *, varied=None):
                                            "code_version": "v1"})
     store.write_json(tmp / "metrics.json", {"status": "done", "scalars": {"m": value}})
     store.finish_manifest(tmp, run_id=run_id, status="done")
-    return store.commit(tmp, outdir, run_id)
+    return store.commit(tmp, outdir, run_id=run_id)
 
 
 def test_done_wins_failed_is_replaced_and_broken_is_not_done(tmp_path):
