@@ -57,9 +57,16 @@ class SerialBackend:
 
 
 class ProcessBackend:
-    """A spawn-started process pool, one worker per core by default."""
+    """A spawn-started process pool, one worker per core by default.
+
+    When a worker process dies (killed, out of memory), the pool breaks and every run still in
+    it fails with ``BrokenProcessPool``; those runs are given to a new pool, at most
+    ``MAX_RESTARTS`` times per batch. Runs that had finished are in the store and are skipped
+    there, not recomputed.
+    """
 
     name = "processes"
+    MAX_RESTARTS = 3
 
     def __init__(self, *, workers: int | None = None, scheduler: str | None = None):
         if scheduler:
@@ -67,13 +74,17 @@ class ProcessBackend:
         self.workers = workers or cores()
         self._pool = None
         self._futures: dict = {}
+        self.restarts = 0
 
-    def __enter__(self):
+    def _new_pool(self):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        self._pool = ProcessPoolExecutor(max_workers=self.workers,
-                                         mp_context=multiprocessing.get_context("spawn"))
+        return ProcessPoolExecutor(max_workers=self.workers,
+                                   mp_context=multiprocessing.get_context("spawn"))
+
+    def __enter__(self):
+        self._pool = self._new_pool()
         return self
 
     def __exit__(self, *exc):
@@ -82,11 +93,25 @@ class ProcessBackend:
 
     def imap(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, object]]:
         from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
-        self._futures = {self._pool.submit(execute_run, task): task for task in tasks}
-        for future in as_completed(self._futures):
-            exc = future.exception()
-            yield self._futures[future], exc if exc is not None else future.result()
+        pending = list(tasks)
+        while pending:
+            self._futures = {self._pool.submit(execute_run, task): task for task in pending}
+            broken = []
+            for future in as_completed(self._futures):
+                exc = future.exception() if not future.cancelled() else None
+                if future.cancelled():
+                    continue
+                if isinstance(exc, BrokenProcessPool) and self.restarts < self.MAX_RESTARTS:
+                    broken.append(self._futures[future])
+                    continue
+                yield self._futures[future], exc if exc is not None else future.result()
+            pending = broken
+            if pending:
+                self.restarts += 1
+                self._pool.shutdown(wait=True, cancel_futures=True)
+                self._pool = self._new_pool()
 
     def cancel(self) -> None:
         for future in self._futures:

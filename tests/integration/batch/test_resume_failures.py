@@ -94,3 +94,39 @@ def test_fail_fast_stops_at_the_first_failure(failing_batch, tmp_path, capsys):
     assert len(rows) < 6 and sum(r["status"] == "failed" for r in rows) == 1
     assert "--fail-fast" in capsys.readouterr().err
 
+
+
+def test_killed_pool_worker_loses_nothing(tmp_path):
+    """SIGKILL one process-pool worker half-way: its run and the pool's queue go to a new
+    pool, finished runs stay, every run ends done once."""
+    import threading
+
+    batch = write_batch(tmp_path / "b.toml", vary=TWENTY, fixed='"scenario.duration_s" = 40.0')
+    out = tmp_path / "out"
+    killed = {}
+
+    def kill_a_worker():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            done = _done_ids(out)
+            if len(done) >= 3:
+                pid = store.read_json(out / "runs" / sorted(done)[0] / "metrics.json")["pid"]
+                killed["done_before"] = len(done)
+                os.kill(pid, signal.SIGKILL)
+                killed["pid"] = pid
+                return
+            time.sleep(0.01)
+
+    watcher = threading.Thread(target=kill_a_worker)
+    watcher.start()
+    outcome = run_batch(load_batch(batch), out, backend="processes", workers=2,
+                        progress=False, run_report=False)
+    watcher.join()
+    assert "pid" in killed and killed["done_before"] < 20
+    assert outcome.total == 20 and not outcome.failed, outcome.failed
+    rows = store.read_index(out)
+    assert len(rows) == 20 == len({r["run_id"] for r in rows})
+    assert all(r["status"] == "done" for r in rows)
+    # the runs after the kill were computed by other processes than the killed one
+    pids = {store.read_json(out / "runs" / r["run_id"] / "metrics.json")["pid"] for r in rows}
+    assert len(pids) >= 3  # two first workers and at least one of the new pool
