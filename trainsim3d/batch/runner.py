@@ -28,10 +28,7 @@ class BatchOutcome:
     stopped_early: bool = False
     statistics: list | None = None
     wall_s: float = 0.0
-
-    @property
-    def done(self) -> int:
-        return self.total - len(self.failed)
+    done: int = 0  # runs of the batch whose folder is whole and done at the end
 
 
 def _tasks(spec: BatchSpec, runs: list[RunSpec], outdir: Path, *, timeout_s: float | None,
@@ -162,6 +159,7 @@ def run_batch(spec: BatchSpec, outdir: str | Path, *, backend: str = "processes"
             runs = spec.runs(n_samples)
         bar.close()
     store.rebuild_index(outdir)
+    outcome.done = sum(store.run_status(outdir, r.run_id) == "done" for r in runs)
     if stats_cfg:
         order = {r.run_id: i for i, r in enumerate(runs)}
         rows = [r for r in store.read_records(outdir) if r["run_id"] in order]

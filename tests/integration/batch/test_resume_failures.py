@@ -92,7 +92,8 @@ def test_fail_fast_stops_at_the_first_failure(failing_batch, tmp_path, capsys):
     rows = store.read_index(out)
     # grid order: the first run (4 s, 500 kg) diverges and stops the batch
     assert len(rows) < 6 and sum(r["status"] == "failed" for r in rows) == 1
-    assert "--fail-fast" in capsys.readouterr().err
+    captured = capsys.readouterr()
+    assert "6 runs, 0 done" in captured.out and "--fail-fast" in captured.err
 
 
 
