@@ -1,4 +1,4 @@
-"""The shipped Table 2 batch (scenarios/batch_seeds004_table2.toml) against its paper.
+"""The shipped Table 2 batch (scenarios/batch_surge_table2.toml) against its paper.
 
 "Longitudinal surge of 10000-ton heavy-haul trains on the Baoshen Railway: effects of
 locomotive consist and adhesion control", Table 2: under a constant tractive effort per
@@ -17,7 +17,7 @@ TABLE2_KN = {2: 1338.5, 3: 2152.6, 4: 3040.2}
 
 
 def test_table2_batch_ordering_and_balance(tmp_path):
-    spec = load_batch(ROOT / "scenarios" / "batch_seeds004_table2.toml")
+    spec = load_batch(ROOT / "scenarios" / "batch_surge_table2.toml")
     outcome = run_batch(spec, tmp_path / "t2", backend="serial", progress=False,
                         run_report=False)
     assert outcome.total == 3 and not outcome.failed, outcome.failed
