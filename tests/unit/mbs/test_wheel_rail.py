@@ -204,3 +204,47 @@ def test_wheelset_follows_a_vertical_rail_irregularity(coarse_table):
     # vertical acceleration A (2 pi V / L)^2 = 0.02 m/s^2 (0.2 %, a Hertz approach change below
     # 0.1 um) and the wheel bounce started at the defect's kink decays within 0.5 m
     assert np.max(np.abs(z[inside] - expected)) < 0.02 * amplitude  # measured: 10 um
+
+
+@pytest.mark.parametrize("route_name, s0_m, speed_mps", [
+    ("curve_r300", 290.0, 20.0),   # V^2/R - g sin(phi) = +0.68 m/s^2 (cant deficiency)
+    ("curve_r300", 305.0, 8.0),    # -0.44 m/s^2 (cant excess)
+    ("curve_r500", 285.0, 22.0),   # +0.45 m/s^2
+    ("curve_r500", 295.0, 8.0),    # -0.40 m/s^2
+])
+def test_curving_lateral_forces_balance_the_unbalanced_lateral_force(fine_table, route_name,
+                                                                    s0_m, speed_mps):
+    """From the clothoid into the canted circular curve: in the steady part the sum of Y over
+    both wheels balances the lateral loads, m V^2 kappa cos(phi) - (m g + W) sin(phi), for the
+    wheelset's mass m and a vertical (global) axle load W (signs from the route's curvature
+    kappa and roll phi). The vehicle form with m the whole vehicle is the wagon model's test;
+    a free 10 t wheelset (its axle load as mass) chattered on its flange instead of settling."""
+    route = load_route(route_name)
+    load = 100e3
+    model = MbsModel()
+    ws = add_wheelset(model, route, vehicle=1, index=1, s_m=s0_m, mass_kg=WHEELSET_MASS_KG,
+                      roll_yaw_inertia_kgm2=ROLL_YAW_INERTIA_KGM2,
+                      spin_inertia_kgm2=SPIN_INERTIA_KGM2, radius_m=RADIUS_M,
+                      contact_half_spacing_m=0.7465, speed_mps=speed_mps)
+    rails = Rails(model, route)
+    handle = add_wheel_rail(model, ws, rails, fine_table)
+    model.add_force(ws.body, lambda t: (0.0, 0.0, -load))
+    rows = []
+
+    def sample(t):
+        out = handle.sample(model)
+        s = rails.route_position_m(ws)
+        v = float(np.linalg.norm(model.velocity(ws.body)))
+        rows.append((t, out["v1_ws1_left_Y_kN"] + out["v1_ws1_right_Y_kN"],
+                     float(route.curvature(s)), float(route.roll(s)), v))
+    model.add_sampler(0.05, sample)
+    model.solve(3.5)
+    steady = [r for r in rows if r[0] >= 3.0]
+    assert steady and all(abs(r[2]) > 0.0 for r in steady), "not yet in the circular curve"
+    for _, y_sum_kn, curvature, roll, v in steady:
+        expected = (WHEELSET_MASS_KG * v ** 2 * curvature * math.cos(roll)
+                    - (WHEELSET_MASS_KG * G + load) * math.sin(roll)) * 1e-3
+        # 3 %: the brief's bound; the steady wheelset has no lateral acceleration relative to
+        # the track, so only the longitudinal creep's lateral share (yaw of a few mrad) and the
+        # speed loss to rolling resistance (below 0.1 %) remain
+        assert y_sum_kn == pytest.approx(expected, rel=0.03)
