@@ -3,8 +3,10 @@
 Each wheel is an ``ObjectConnectorRigidBodySpringDamper`` between its rail marker (a ground
 anchor following the track, or the rail mass of :mod:`trainsim3d.mbs.rails`) and the wheelset
 centre, whose user function computes the whole contact force and moment of that wheel with a
-compiled (numba) kernel. Exudyn differentiates the connector numerically, so normal contact,
-flange contact and creep all sit inside the generalized-alpha Newton iteration.
+compiled (numba) kernel. The force is evaluated at every Newton iteration, and Exudyn
+differentiates the connector numerically when it updates its (modified-Newton) Jacobian
+(measured: about 13 extra calls per update), so normal contact, flange contact and creep all sit
+inside the generalized-alpha solve (the explicit alternative below is unstable, this is not).
 
 Kinematics (track frame ``t`` forward, ``l`` left, ``u`` up, right-handed; the connector's joint
 axes are ``(u, t, l)`` so that the spin axis is the joint's free ``z`` axis). From the relative
@@ -98,7 +100,7 @@ import numpy as np
 from trainsim3d.contact import FAST_LAWS
 from trainsim3d.contact.fast import _LAW_CODES, _batch, _table_for  # the compiled creep path
 from trainsim3d.errors import InputError, unknown_name_error
-from trainsim3d.mbs.contact_table import N_COLUMNS, PATCH_COLUMNS, WheelRailTable
+from trainsim3d.mbs.contact_table import N_COLUMNS, WheelRailTable
 from trainsim3d.mbs.system import MbsModel
 
 import exudyn as exu  # noqa: E402  (mbs/ only)
@@ -530,8 +532,3 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
     return WheelRailHandle(prefix=f"v{wheelset.vehicle}_ws{wheelset.index}",
                            left=handles["left"], right=handles["right"], _wheelset=wheelset,
                            _rails=rails)
-
-
-def contact_columns() -> tuple[str, ...]:
-    """Names of the per-patch table columns the kernel reads (for documentation/tests)."""
-    return PATCH_COLUMNS
