@@ -3,11 +3,14 @@
 Modules: :mod:`~trainsim3d.mbs.system` (the model, solver settings, hooks, divergence checks),
 :mod:`~trainsim3d.mbs.placement` (bodies placed in the track frame),
 :mod:`~trainsim3d.mbs.wheelset` (the wheelset body), :mod:`~trainsim3d.mbs.scene`
-(body shapes for the GLB and PNG pictures), :mod:`~trainsim3d.mbs.contact_table` (the
-contact package's search sampled for time integration), :mod:`~trainsim3d.mbs.wheel_rail`
-(the wheel-rail contact element and its outputs), :mod:`~trainsim3d.mbs.rails` (rails following
-the alignment, irregularities, track masses). Builders return frozen handles; Exudyn
-object, node and marker indices never leave this package.
+(body shapes for the GLB and PNG pictures), :mod:`~trainsim3d.mbs.connectors` (six-axis
+elements defined in a global frame), :mod:`~trainsim3d.mbs.bogie` (the three-piece bogie),
+:mod:`~trainsim3d.mbs.wagon` (the freight wagon from a vehicle file's ``[mbs]`` data),
+:mod:`~trainsim3d.mbs.contact_table` (the contact package's search sampled for time
+integration), :mod:`~trainsim3d.mbs.wheel_rail` (the wheel-rail contact element and its
+outputs) and :mod:`~trainsim3d.mbs.rails` (rails following the alignment, irregularities,
+track masses). Builders return frozen handles; Exudyn object, node and marker indices never
+leave this package.
 
 Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's machines):
 

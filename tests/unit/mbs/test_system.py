@@ -88,11 +88,28 @@ def test_non_finite_state_is_a_named_divergence():
     assert math.isfinite(model.settings.step_s)
 
 
+def test_set_initial_velocity_kicks_a_rotated_body():
+    """A body yawed 90 deg kicked with global v and omega: free flight keeps both (no torque on
+    a body spinning about a principal axis); z follows v_z t - g t^2 / 2 (tolerance as above)."""
+    model = MbsModel()
+    yawed = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    body = model.add_rigid_body("kicked", mass_kg=2.0, inertia_kgm2=(1.0, 2.0, 3.0),
+                                position_m=(0.0, 0.0, 0.0), rotation=yawed)
+    model.set_initial_velocity(body, velocity_mps=(1.0, 0.0, 2.0),
+                               angular_velocity_radps=(0.5, 0.0, 0.0))
+    assert model.angular_velocity(body) == pytest.approx([0.5, 0.0, 0.0], abs=1e-12)
+    model.solve(0.1)
+    assert model.angular_velocity(body) == pytest.approx([0.5, 0.0, 0.0], abs=1e-9)
+    assert model.position(body)[2] == pytest.approx(0.2 - 0.5 * model.gravity_mps2 * 0.01,
+                                                    abs=1e-6)
+
+
 def test_generalized_force_torque_and_stop_request_follow_closed_form():
     """A weightless body under a generalized force (2 N along global x, 3 N m about its own
     z axis, through one generic element): x = F t^2 / (2 m), w_z = M t / I_z exactly for
     constant loads (1e-6 relative: generalized-alpha integrates constant accelerations exactly
-    but for its O(h^2) start-up error, 1e-6 of x at h = 1e-3 s over 0.1 s). A stop requested at t >= 0.1 s ends the run there without an error."""
+    but for its O(h^2) start-up error, 1e-6 of x at h = 1e-3 s over 0.1 s). A stop requested
+    at t >= 0.1 s ends the run there without an error."""
     model = MbsModel(settings=SolverSettings(step_s=1e-3))
     body = model.add_rigid_body("b", mass_kg=4.0, inertia_kgm2=(1.0, 2.0, 6.0),
                                 position_m=(0.0, 0.0, 0.0), gravity=False)
