@@ -108,7 +108,8 @@ def test_generalized_force_torque_and_stop_request_follow_closed_form():
     """A weightless body under a generalized force (2 N along global x, 3 N m about its own
     z axis, through one generic element): x = F t^2 / (2 m), w_z = M t / I_z exactly for
     constant loads (1e-6 relative: generalized-alpha integrates constant accelerations exactly
-    but for its O(h^2) start-up error, 1e-6 of x at h = 1e-3 s over 0.1 s). A stop requested at t >= 0.1 s ends the run there without an error."""
+    but for its O(h^2) start-up error, 1e-6 of x at h = 1e-3 s over 0.1 s). A stop requested
+    at t >= 0.1 s ends the run there without an error."""
     model = MbsModel(settings=SolverSettings(step_s=1e-3))
     body = model.add_rigid_body("b", mass_kg=4.0, inertia_kgm2=(1.0, 2.0, 6.0),
                                 position_m=(0.0, 0.0, 0.0), gravity=False)
