@@ -14,6 +14,19 @@ call). ``--fast`` loads Exudyn's build without range checks (``sys.exudynFast``)
 Target (issue 10): at most 2 s of wall time per simulated second on one core, aim 1 s. The
 machine is shared by several engineers: timings are inflated by their load; the load average
 is printed with the result.
+
+Measured 2026-12-15 (shared 2-core machine, load average 3-4, so inflated), per simulated s:
+
+| support        | bodies | wall (s) | CPU (s) | in contact user functions     |
+|----------------|--------|----------|---------|-------------------------------|
+| zhai_ballasted | 105    | 8.0      | 7.0     | 11 % of wall, 2.7 us per call |
+| rigid          | 33     | 5.8      | 4.0     | 14 % of wall, 6.8 us per call |
+
+Not met: 2-4x the limit in CPU time. The contact elements are a small share; Exudyn's residual
+evaluations (every Python user-function element of the suspension and the contact, called in
+each of about 3 Newton iterations per step) and the numerical Jacobians of those elements are
+most of it. Newton's relative tolerance was raised to 1e-4 for consists (6.1 -> 3.3 iterations
+per step, 9.4 -> 6.5 CPU s on zhai_ballasted; see trainsim3d.mbs.consist).
 """
 
 from __future__ import annotations
