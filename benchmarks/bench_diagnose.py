@@ -17,7 +17,7 @@ from pathlib import Path
 
 from trainsim3d.validation.diagnose import DEFAULT_CANDIDATES, diagnose
 from trainsim3d.validation.package import load_measured_run
-from trainsim3d.validation.replay import Extension
+from trainsim3d.validation.registry import Extension
 from trainsim3d.validation.synthetic import make_synthetic_run
 from trainsim3d.reference import shared_path
 

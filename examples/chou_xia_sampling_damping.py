@@ -52,7 +52,8 @@ from trainsim3d.errors import InputError, SolverError
 from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.solver import solve, stable_step_s
 from trainsim3d.validation.package import load_measured_run
-from trainsim3d.validation.replay import Extension, build_replay_model
+from trainsim3d.validation.registry import Extension
+from trainsim3d.validation.replay import build_replay_model
 from trainsim3d.reference import shared_path
 from trainsim3d.units import G_MPS2
 

@@ -11,7 +11,7 @@ import pytest
 
 from trainsim3d.cli import main
 from trainsim3d.validation.package import load_measured_run
-from trainsim3d.validation.replay import Extension
+from trainsim3d.validation.registry import Extension
 from trainsim3d.validation.synthetic import make_synthetic_run
 from trainsim3d.reference import shared_path
 

@@ -17,7 +17,8 @@ import pytest
 
 from trainsim3d.validation.diagnose import diagnose
 from trainsim3d.validation.package import load_measured_run
-from trainsim3d.validation.replay import Extension, replay, replay_errors
+from trainsim3d.validation.registry import Extension
+from trainsim3d.validation.replay import replay, replay_errors
 from trainsim3d.validation.synthetic import make_synthetic_run, with_air_braking
 from trainsim3d.reference import shared_path
 

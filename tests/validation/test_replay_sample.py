@@ -15,7 +15,8 @@ from trainsim3d.cli import main
 from trainsim3d.reference import shared_path
 from trainsim3d.errors import InputError
 from trainsim3d.validation.package import load_measured_run
-from trainsim3d.validation.replay import Extension, replay, replay_errors
+from trainsim3d.validation.registry import Extension
+from trainsim3d.validation.replay import replay, replay_errors
 
 SAMPLE = shared_path("measured-runs", "sample-offset")
 pytestmark = pytest.mark.skipif(not SAMPLE.is_dir(), reason="shared sample not present")

@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def extensions_from_args(items: list[str]) -> list:
-    from trainsim3d.validation.replay import Extension, parse_extension
+    from trainsim3d.validation.registry import Extension, parse_extension
 
     extensions = []
     for item in items:

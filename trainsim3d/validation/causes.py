@@ -1,15 +1,17 @@
-"""The library of candidate causes: each a model extension whose parameters are fitted.
+"""The fitters of the candidate causes: each fits a model extension's parameters.
 
-Every cause of ``measured-run-format.md`` is here (``none`` is the nominal model). A fitter
-takes an :class:`~trainsim3d.validation.evaluate.Evaluator` and the extensions already in the
-model (``base``, empty for the first diagnosis stage) and returns a :class:`CandidateFit`.
+The causes themselves (parameters, ranges, words, model change) are entries of
+:data:`trainsim3d.validation.registry.CAUSES`, which names the fitter of each. A fitter takes
+an :class:`~trainsim3d.validation.evaluate.Evaluator`, the extensions already in the model
+(``base``, empty for the first diagnosis stage) and its registry entry, and returns a
+:class:`CandidateFit`.
 
 Fitting strategy (coarse to fine, since the objectives are not smooth everywhere):
 
 - ``coupler_damping`` is fitted on the jitter mismatch of the instrumented coupler force
   (:meth:`Evaluator.jitter`), not on the pointwise residual: reduced or added damping shows as
   more or less high-frequency force (Chou & Xia 2007, section 3.6), and the slack train's
-  chaos hides it from a pointwise comparison (``JITTER_CAUSES``);
+  chaos hides it from a pointwise comparison (the entry's ``statistic = "jitter"``);
 - one-parameter causes: a grid over the plausible range (logarithmic for scale factors and
   speeds), then bounded Brent refinement between the best grid point's neighbours
   (``scipy.optimize.minimize_scalar``);
@@ -26,28 +28,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 from trainsim3d.units import G_MPS2
 from trainsim3d.validation.compare import max_gain_interval
-from trainsim3d.validation.evaluate import Evaluator
 from trainsim3d.validation.reconcile import estimate_offset_km
-from trainsim3d.validation.replay import CAUSES, Extension
 
-# plausible ranges of the one-parameter causes: (parameter, low, high, grid points, log grid)
-SCALAR_RANGES = {
-    "coupler_damping": ("damping_scale", 0.1, 10.0, 13, True),
-    "running_resistance": ("resistance_scale", 0.3, 3.0, 7, True),
-    "vehicle_mass": ("mass_scale", 0.5, 1.6, 7, True),
-    "brake_delay": ("propagation_speed_mps", 20.0, 2000.0, 6, True),
-}
+if TYPE_CHECKING:  # the registry names these fitters; it is imported above them
+    from trainsim3d.validation.evaluate import Evaluator
+    from trainsim3d.validation.registry import Cause
+
 OFFSET_GRID_KM = (-0.2, -0.1, 0.0, 0.1, 0.2)
 ZONE_MARGIN_KM = 0.1
 ADHESION_ZONE_LENGTHS_KM = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.5)
-# causes fitted on the jitter mismatch instead of the pointwise objective
-JITTER_CAUSES = frozenset({"coupler_damping"})
 
 
 @dataclass(frozen=True)
@@ -66,24 +62,25 @@ class CandidateFit:
     fine: bool = False  # fitted and scored at the solver's own step (not the fitting step)
     test_speed_objective: float = float("nan")  # speed channel's part of test_objective
 
-    @property
-    def extension(self) -> Extension:
-        return Extension(self.cause, dict(self.parameters))
-
 
 class _Tracked:
     """Objective of one cause's parameters, remembering every point evaluated."""
 
-    def __init__(self, ev: Evaluator, base, cause: str, *, part: str = "fit",
+    def __init__(self, ev: Evaluator, base, spec: Cause, *, part: str = "fit",
                  fine: bool = False):
-        self.ev, self.base, self.cause, self.part = ev, tuple(base), cause, part
+        self.ev, self.base, self.spec, self.part = ev, tuple(base), spec, part
+        self.cause = spec.name
         self.fine = fine
-        self.statistic = "jitter" if cause in JITTER_CAUSES else "objective"
+        self.statistic = spec.statistic
         self.points: list[tuple[dict, float]] = []
+
+    def with_(self, params: dict) -> tuple:
+        """The base extensions plus this cause with *params*."""
+        return self.base + (self.spec.extension(params),)
 
     def __call__(self, params: dict) -> float:
         f = self.ev.jitter if self.statistic == "jitter" else self.ev.objective
-        value = f(self.base + (Extension(self.cause, params),), part=self.part, fine=self.fine)
+        value = f(self.with_(params), part=self.part, fine=self.fine)
         self.points.append((dict(params), value))
         return value
 
@@ -99,10 +96,8 @@ class _Tracked:
 def _finish(ev: Evaluator, tracked: _Tracked, n_params: int, curve_name: str,
             sims_before: int) -> CandidateFit:
     params, fit_value = tracked.best()
-    test_value, test_jitter = ev.scores(tracked.base + (Extension(tracked.cause, params),),
-                                        part="test")
-    test_speed = ev.speed_objective(tracked.base + (Extension(tracked.cause, params),),
-                                    part="test")
+    test_value, test_jitter = ev.scores(tracked.with_(params), part="test")
+    test_speed = ev.speed_objective(tracked.with_(params), part="test")
     return CandidateFit(cause=tracked.cause, parameters=params, fit_objective=fit_value,
                         test_objective=test_value, n_parameters=n_params,
                         curve=tracked.curve(curve_name),
@@ -130,21 +125,22 @@ def _scalar_search(f, name: str, grid: np.ndarray, *, log: bool, xatol: float,
                         options={"xatol": xatol, "maxiter": 8})
 
 
-def fit_scalar(ev: Evaluator, base=(), *, cause: str) -> CandidateFit:
-    name, lo, hi, n, log = SCALAR_RANGES[cause]
+def fit_scalar(ev: Evaluator, base, spec: Cause) -> CandidateFit:
+    """A one-parameter cause: grid over the parameter's fitting range, then Brent."""
+    (p,) = spec.parameters
+    lo, hi, n, log = p.fit_low, p.fit_high, p.grid_points, p.log
     before = ev.simulations
-    tracked = _Tracked(ev, base, cause)
+    tracked = _Tracked(ev, base, spec)
     grid = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
-    _scalar_search(tracked, name, grid, log=log, xatol=0.01 if log else 0.01 * (hi - lo),
+    _scalar_search(tracked, p.name, grid, log=log, xatol=0.01 if log else 0.01 * (hi - lo),
                    lo=lo, hi=hi)
-    return _finish(ev, tracked, 1, name, before)
+    return _finish(ev, tracked, 1, p.name, before)
 
 
-DAMPING_GRID = np.geomspace(0.1, 10.0, 9)  # damping scales of the level-shift regression
 DAMPING_REGRESSION_POINTS = 4  # grid points around the crossing the line is fitted to
 
 
-def fit_coupler_damping(ev: Evaluator, base=()) -> CandidateFit:
+def fit_coupler_damping(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     """Coupler damping scale from the level of force jitter, at the solver's own step.
 
     The slack train is chaotic, so the jitter mismatch of one simulation is a rough function
@@ -157,16 +153,18 @@ def fit_coupler_damping(ev: Evaluator, base=()) -> CandidateFit:
     blocks), which rises with the damping: a straight line through the grid points around
     its sign change, in ``log s``, averages the chaotic scatter of the single points, and its
     root is the estimate (the grid end nearest to ``d = 0`` when ``d`` does not change sign).
+    The grid is the parameter's fitting range (registry: 0.1 to 10 on 9 log-spaced points).
     """
     before = ev.simulations + ev.fine_simulations
-    tracked = _Tracked(ev, base, "coupler_damping", fine=True)
-    x = np.log(DAMPING_GRID)
+    tracked = _Tracked(ev, base, spec, fine=True)
+    (p,) = spec.parameters
+    grid = np.geomspace(p.fit_low, p.fit_high, p.grid_points)
+    x = np.log(grid)
     shifts = []
-    for scale in DAMPING_GRID:
-        params = {"damping_scale": float(scale)}
+    for scale in grid:
+        params = {p.name: float(scale)}
         tracked(params)
-        shifts.append(ev.jitter_shift(tracked.base + (Extension("coupler_damping", params),),
-                                      part="fit", fine=True))
+        shifts.append(ev.jitter_shift(tracked.with_(params), part="fit", fine=True))
     d = np.array(shifts)
     crossings = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
     if crossings.size:
@@ -178,24 +176,24 @@ def fit_coupler_damping(ev: Evaluator, base=()) -> CandidateFit:
         root = -intercept / slope if slope > 0 else 0.5 * (x[k] + x[k + 1])
         estimate = float(np.exp(np.clip(root, x[0], x[-1])))
     else:
-        estimate = float(DAMPING_GRID[int(np.argmin(np.abs(d)))])
-    params = {"damping_scale": estimate}
+        estimate = float(grid[int(np.argmin(np.abs(d)))])
+    params = {p.name: estimate}
     fit_value = tracked(params)
-    extensions = tracked.base + (Extension("coupler_damping", params),)
+    extensions = tracked.with_(params)
     test_value, test_jitter = ev.scores(extensions, part="test", fine=True)
-    return CandidateFit(cause="coupler_damping", parameters=params, fit_objective=fit_value,
+    return CandidateFit(cause=spec.name, parameters=params, fit_objective=fit_value,
                         test_objective=test_value, n_parameters=1,
-                        curve=tracked.curve("damping_scale"),
+                        curve=tracked.curve(p.name),
                         simulations=ev.simulations + ev.fine_simulations - before,
                         test_jitter=test_jitter, statistic="jitter", fine=True,
                         test_speed_objective=ev.speed_objective(extensions, part="test",
                                                                 fine=True))
 
 
-def fit_input_offset(ev: Evaluator, base=()) -> CandidateFit:
+def fit_input_offset(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     before = ev.simulations
-    tracked = _Tracked(ev, base, "input_offset")
-    already = sum(e.parameters["offset_km"] for e in base if e.cause == "input_offset")
+    tracked = _Tracked(ev, base, spec)
+    already = sum(e.parameters["offset_km"] for e in base if e.cause == spec.name)
     estimate = estimate_offset_km(ev.run).offset_km - already
     centres = [estimate] if abs(estimate) < 1e-9 else [estimate, 0.0]
     seen = set()
@@ -223,7 +221,7 @@ def _route_km(ev: Evaluator) -> tuple[float, float, np.ndarray]:
     return float(d[0] - behind[-1] - ZONE_MARGIN_KM), float(d[-1] + ZONE_MARGIN_KM), behind
 
 
-def _signature_interval(ev: Evaluator, base, extension: Extension) -> tuple[int, int, float]:
+def _signature_interval(ev: Evaluator, base, extension) -> tuple[int, int, float]:
     """Interval of the record where the effect of *extension* (applied everywhere) best
     explains the residual of *base*: maximum-gain interval of the coupler-force residual
     improvement, over the fitting part (the held-out part contributes nothing)."""
@@ -417,10 +415,10 @@ def _locomotives(run) -> list[int]:
             if run.vehicle_types[t]["kind"] == "locomotive"]
 
 
-def fit_locomotive_fault(ev: Evaluator, base=()) -> CandidateFit:
+def fit_locomotive_fault(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     run = ev.run
     before = ev.simulations
-    tracked = _Tracked(ev, base, "locomotive_fault")
+    tracked = _Tracked(ev, base, spec)
     lo_km, hi_km, behind = _route_km(ev)
     groups = run.traction_groups()
     locos = [i + 1 for i in _locomotives(run)]
@@ -433,7 +431,7 @@ def fit_locomotive_fault(ev: Evaluator, base=()) -> CandidateFit:
         rep = members[0]
         whole = {"vehicle": rep, "from_km": lo_km, "to_km": hi_km}
         tracked(whole)
-        first, last, total = _signature_interval(ev, base, Extension("locomotive_fault", whole))
+        first, last, total = _signature_interval(ev, base, spec.extension(whole))
         starts.append((total, group, rep, float(d[first] - behind[rep - 1]),
                        float(d[last] - behind[rep - 1])))
     starts.sort(reverse=True)
@@ -467,10 +465,10 @@ def fit_locomotive_fault(ev: Evaluator, base=()) -> CandidateFit:
     return _finish(ev, tracked, 3, "from_km", before)
 
 
-def fit_adhesion_limit(ev: Evaluator, base=()) -> CandidateFit:
+def fit_adhesion_limit(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     run = ev.run
     before = ev.simulations
-    tracked = _Tracked(ev, base, "adhesion_limit")
+    tracked = _Tracked(ev, base, spec)
     lo_km, hi_km, behind = _route_km(ev)
     names = run.vehicle_type_names()
     locos = _locomotives(run)
@@ -483,7 +481,7 @@ def fit_adhesion_limit(ev: Evaluator, base=()) -> CandidateFit:
         whole = {"adhesion_coefficient": round(fraction * mu_full, 4), "from_km": lo_km,
                  "to_km": hi_km}
         tracked(whole)
-        first, last, total = _signature_interval(ev, base, Extension("adhesion_limit", whole))
+        first, last, total = _signature_interval(ev, base, spec.extension(whole))
         starts.append((total, whole["adhesion_coefficient"], float(d[first]),
                        float(d[last] - behind[locos[-1]])))
     starts.sort(reverse=True)
@@ -531,33 +529,16 @@ def fit_adhesion_limit(ev: Evaluator, base=()) -> CandidateFit:
     return _finish(ev, tracked, 3, "adhesion_coefficient", before)
 
 
-FITTERS = {
-    "input_offset": fit_input_offset,
-    "coupler_damping": fit_coupler_damping,
-    "running_resistance": lambda ev, base=(): fit_scalar(ev, base, cause="running_resistance"),
-    "vehicle_mass": lambda ev, base=(): fit_scalar(ev, base, cause="vehicle_mass"),
-    "locomotive_fault": fit_locomotive_fault,
-    "brake_delay": lambda ev, base=(): fit_scalar(ev, base, cause="brake_delay"),
-    "adhesion_limit": fit_adhesion_limit,
-}
-assert set(FITTERS) == set(CAUSES) - {"none"}
-
-
-def fit_candidate(cause: str, ev: Evaluator, base=()) -> CandidateFit:
-    """Fit *cause*'s parameters on the fitting part of the record (on top of *base*)."""
-    return FITTERS[cause](ev, tuple(base))
-
-
-def refine(fit: CandidateFit, ev: Evaluator, base=(), *, part: str = "all",
+def refine(fit: CandidateFit, ev: Evaluator, base=(), *, spec: Cause, part: str = "all",
            maxfev: int = 10, fine: bool = True) -> dict:
     """Polish a fit's continuous parameters on another part of the record (Nelder-Mead from
     the fitted values, at the solver's own step unless ``fine=False``; a discrete vehicle
-    number stays). Returns the best parameters seen, the fitted ones included."""
-    tracked = _Tracked(ev, base, fit.cause, part=part, fine=fine)
-    names = [n for n in CAUSES[fit.cause] if n != "vehicle"]
+    number stays). *spec* is the cause's registry entry: parameters it marks ``log`` are
+    polished in ``log(value)``. Returns the best parameters seen, the fitted ones included."""
+    tracked = _Tracked(ev, base, spec, part=part, fine=fine)
+    names = [p.name for p in spec.parameters if not p.integer]
     fixed = {k: v for k, v in fit.parameters.items() if k not in names}
-    positive = {"damping_scale", "resistance_scale", "mass_scale", "propagation_speed_mps",
-                "adhesion_coefficient"}
+    positive = {p.name for p in spec.parameters if p.log}
 
     def unpack(x):
         p = dict(fixed)

@@ -16,7 +16,7 @@ Procedure (each step a plain function of the run and the candidates):
    the train's mean motion (offset, resistance, mass, fault, brake delay, adhesion) are fitted
    on ``J``; ``coupler_damping``, whose signature is the level of jitter (Chou & Xia 2007,
    section 3.6), is fitted from the signed jitter level and scored on ``Q``, both at the
-   solver's own step (``causes.fit_coupler_damping``, ``causes.JITTER_CAUSES``).
+   solver's own step (``causes.fit_coupler_damping``; the registry entry's ``statistic``).
 3. Ranking criterion (lower is better): ``log(S_test / S_test_nominal) + PARAM_PENALTY * k``
    with ``k`` the candidate's number of parameters and ``S`` the statistic that carries the
    cause's signature and that it was fitted on (``J`` for the mean-motion causes, ``Q`` for
@@ -53,47 +53,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from trainsim3d.errors import InputError
-from trainsim3d.validation.causes import JITTER_CAUSES, CandidateFit, fit_candidate, refine
+from trainsim3d.errors import InputError, closest_name
+from trainsim3d.validation.causes import CandidateFit, refine
 from trainsim3d.validation.compare import (by_position, concentration, error_summary,
                                            normalised_mse, residuals)
 from trainsim3d.validation.evaluate import Evaluator
 from trainsim3d.validation.package import MeasuredRun
 from trainsim3d.validation.reconcile import estimate_offset_km
-from trainsim3d.validation.replay import CAUSES, Extension, ReplayResult, replay_errors
+from trainsim3d.validation.registry import (CAUSES, DIAGNOSABLE, Extension, describe,
+                                            fit_candidate)
+from trainsim3d.validation.replay import ReplayResult, replay_errors
 
-DEFAULT_CANDIDATES = tuple(c for c in CAUSES if c != "none")
+DEFAULT_CANDIDATES = DIAGNOSABLE
 PARAM_PENALTY = 0.02  # log-units of held-out J per fitted parameter (2 % per parameter)
 MIN_GAIN = 0.25  # held-out J must drop by at least this fraction to name a cause
 RESIDUAL_RUNNERS_UP = 2  # second-stage candidates fitted on top of the chosen cause
 RESIDUAL_NOISE_FACTOR = 3.0  # extended RMSE above this many noise sigmas: a residual remains
 POLISH_EVALUATIONS = (6, 12)  # solver-step simulations polishing 1 / several parameters
 CONFIRM_TOP = 2  # best candidates polished and re-scored at the solver's own step
-
-PLAIN_WORDS = {
-    "none": "the declared model explains the record within its noise",
-    "input_offset": "the control log's kilometre points are offset by {offset_km:+.3f} km "
-                    "(logged point = true point + offset)",
-    "coupler_damping": "the coupler damping is {damping_scale:.3g} times the declared value",
-    "running_resistance": "the running resistance (c0 and cv) is {resistance_scale:.3g} times "
-                          "the declared value",
-    "vehicle_mass": "the wagons weigh {mass_scale:.3g} times the declared mass",
-    "locomotive_fault": "locomotive {vehicle:d} gives no traction or dynamic brake between "
-                        "km {from_km:.2f} and {to_km:.2f}",
-    "brake_delay": "the brake command travels down the train at {propagation_speed_mps:.0f} m/s "
-                   "instead of reaching every vehicle at once",
-    "adhesion_limit": "locomotive traction is capped by adhesion mu = {adhesion_coefficient:.3f} "
-                      "between km {from_km:.2f} and {to_km:.2f}",
-}
-
-
-def describe(cause: str, parameters: dict) -> str:
-    """The cause in plain words."""
-    p = dict(parameters)
-    if "vehicle" in p:
-        p["vehicle"] = int(p["vehicle"])
-    return PLAIN_WORDS[cause].format(**p)
-
 
 @dataclass(frozen=True)
 class RankedCandidate:
@@ -282,10 +259,9 @@ def _fit_all(ev: Evaluator, causes, base=(), *, workers: int, block_s: float, sa
             out.append(fit_candidate(cause, ev, base))
         return out
     say(f"fitting {', '.join(causes)} in {min(workers, len(causes))} processes")
-    # the most expensive fits first, so that the pool's last task is a short one
-    cost = {"adhesion_limit": 0, "locomotive_fault": 1, "coupler_damping": 2,
-            "input_offset": 3}
-    order = sorted(range(len(causes)), key=lambda i: (cost.get(causes[i], 9), i))
+    # the most expensive fits first (the registry's fit_cost), so that the pool's last task
+    # is a short one
+    order = sorted(range(len(causes)), key=lambda i: (CAUSES[causes[i]].fit_cost, i))
     tasks = [(ev.run, block_s, dict(ev.sigma), causes[i], tuple(base)) for i in order]
     with _pool(min(workers, len(causes))) as pool:
         done = list(pool.map(_fit_in_worker, tasks))
@@ -303,7 +279,8 @@ def _confirm(ev: Evaluator, fit: CandidateFit) -> tuple[dict, dict]:
     A fit made at the solver step already (``fit.fine``: the jitter level of coupler
     damping) is scored as it is: polishing a chaotic statistic would pick noise."""
     polished = (dict(fit.parameters) if fit.fine else
-                refine(fit, ev, part="fit", maxfev=POLISH_EVALUATIONS[fit.n_parameters > 1]))
+                refine(fit, ev, spec=CAUSES[fit.cause], part="fit",
+                       maxfev=POLISH_EVALUATIONS[fit.n_parameters > 1]))
     return polished, _fine_objectives(ev, (Extension(fit.cause, polished),))
 
 
@@ -348,9 +325,9 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
     the diagnosis is the same for any number.
     """
     for c in candidates:
-        if c not in CAUSES or c == "none":
-            raise InputError(f"unknown candidate cause '{c}'; valid: "
-                             f"{', '.join(DEFAULT_CANDIDATES)}")
+        if c not in DIAGNOSABLE:
+            raise InputError(f"unknown candidate cause '{c}'{closest_name(c, DIAGNOSABLE)}; "
+                             f"valid: {', '.join(DIAGNOSABLE)}")
     start = time.perf_counter()
     say = progress or (lambda text: None)
     ev = Evaluator(run, block_s=block_s)
@@ -390,8 +367,8 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
                                  test_objective=best.fit.test_objective,
                                  n_parameters=best.fit.n_parameters)
         params = (dict(best_fine[1]) if best.fit.fine else
-                  refine(start_fit, ev, part="all", maxfev=POLISH_EVALUATIONS[
-                      best.fit.n_parameters > 1]))
+                  refine(start_fit, ev, spec=CAUSES[cause], part="all",
+                         maxfev=POLISH_EVALUATIONS[best.fit.n_parameters > 1]))
         chosen_ext = (Extension(cause, params),)
         chosen_test = (ev.scores(chosen_ext, part="test")
                        + (ev.speed_objective(chosen_ext, part="test"),))
@@ -408,7 +385,8 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
         second = second_ranked
         for r in second_ranked:
             if r.criterion < 0.0 and r.test_gain >= MIN_GAIN:
-                j2 = _fine_objectives(ev, chosen_ext + (r.fit.extension,))
+                j2 = _fine_objectives(ev, chosen_ext + (Extension(r.fit.cause,
+                                                                  r.fit.parameters),))
                 j1 = _fine_objectives(ev, chosen_ext)
                 further = _fine_gain(j2, j1, r.fit.statistic)
                 if further < MIN_GAIN:
@@ -431,7 +409,7 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
     q_ext = ev.jitter(chosen_ext, part="all", fine=True)
     pointwise_gain = _pct(math.sqrt(j_base), math.sqrt(j_ext))
     jitter_gain = _pct(math.sqrt(q_base), math.sqrt(q_ext))
-    statistic = "jitter" if cause in JITTER_CAUSES else "objective"
+    statistic = CAUSES[cause].statistic
     gain = jitter_gain if statistic == "jitter" else pointwise_gain
     for name, key in (("speed", "speed_rmse_kmh"), ("coupler_A force", "coupler_A_rmse_kN")):
         sigma = ev.sigma["speed_kmh" if name == "speed" else "coupler_A_kN"]

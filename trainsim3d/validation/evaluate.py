@@ -26,7 +26,8 @@ from trainsim3d.validation.compare import (JITTER_WINDOW_S, Residuals, jitter_le
                                            residuals)
 from trainsim3d.validation.package import MeasuredRun
 from trainsim3d.validation.reconcile import noise_floor_sigma, noise_sigma, split_blocks
-from trainsim3d.validation.replay import Extension, ReplayResult, build_replay_model, replay
+from trainsim3d.validation.replay import (ModelChanges, ReplayResult, build_replay_model,
+                                          model_changes, replay)
 
 FIT_STEP_CAP_S = 0.02
 # fraction of the explicit stability limits used by the fitting step: 2/omega_max of the
@@ -36,9 +37,10 @@ FIT_STEP_FRACTION = 0.5
 SIGMA_FLOOR = {"speed_kmh": 0.02, "coupler_A_kN": 0.5}  # never trust a record below these
 
 
-def fitting_step_s(run: MeasuredRun, extensions=()) -> float:
+def fitting_step_s(run: MeasuredRun, extensions=(), *,
+                   changes: ModelChanges | None = None) -> float:
     """A coarse but stable step for the fitting loops (a few times the reporting step)."""
-    model, _ = build_replay_model(run, extensions)
+    model, _ = build_replay_model(run, extensions, changes=changes)
     masses = np.array([v.mass_kg for v in model.vehicles])
     if model.n_vehicles < 2:
         return FIT_STEP_CAP_S
@@ -89,15 +91,13 @@ class Evaluator:
         self._steps: dict = {}
 
     def step_s(self, extensions) -> float:
-        # the step depends only on the coupler damping scale (and the fixed train)
-        scale = 1.0
-        for e in extensions:
-            if e.cause == "coupler_damping":
-                scale *= e.parameters["damping_scale"]
+        # the step is taken from the declared train with only the coupler damping changed
+        # (the scale the extensions make), so that every other cause is fitted at one step
+        scale = model_changes(self.run, extensions).damping_scale
         key = round(scale, 6)
         if key not in self._steps:
-            self._steps[key] = fitting_step_s(self.run, [Extension("coupler_damping",
-                                                                   {"damping_scale": scale})])
+            self._steps[key] = fitting_step_s(self.run,
+                                              changes=ModelChanges(damping_scale=scale))
         return self._steps[key]
 
     def simulate(self, extensions=()) -> ReplayResult:

@@ -2,7 +2,8 @@
 
 The declared ("nominal") model is the one of ``measured-run-format.md``; a list of
 :class:`Extension` (the causes a diagnosis can name) changes it, for example
-``Extension("input_offset", {"offset_km": 1.5})``.
+``Extension("input_offset", {"offset_km": 1.5})``; their registry entries
+(:mod:`trainsim3d.validation.registry`) say how each changes the model (:class:`ModelChanges`).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from trainsim3d.errors import InputError, closest_name
+from trainsim3d.errors import InputError
 from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.model import (BrakeSpec, BrakeSystem, TractionSpec, TrainModel,
                                            VehicleSpec, Zone, build_connections,
@@ -22,75 +23,17 @@ from trainsim3d.longitudinal.solver import solve, stable_step_s
 from trainsim3d.units import G_MPS2
 from trainsim3d.validation.package import MeasuredRun
 
-# cause -> parameter names (the names are part of the format)
-CAUSES: dict[str, tuple[str, ...]] = {
-    "none": (),
-    "input_offset": ("offset_km",),
-    "coupler_damping": ("damping_scale",),
-    "running_resistance": ("resistance_scale",),
-    "vehicle_mass": ("mass_scale",),
-    "locomotive_fault": ("vehicle", "from_km", "to_km"),
-    "brake_delay": ("propagation_speed_mps",),
-    "adhesion_limit": ("adhesion_coefficient", "from_km", "to_km"),
-}
-
 BRAKE_SPEED_REGULARISATION_MPS = 0.3  # declared model: b F_max min(1, v / 0.3 m/s)
 
 
-@dataclass(frozen=True)
-class Extension:
-    """One model extension (a cause with its parameters), e.g. ``input_offset: offset_km``."""
-
-    cause: str
-    parameters: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        if self.cause not in CAUSES:
-            raise InputError(f"unknown cause '{self.cause}'{closest_name(self.cause, CAUSES)}; "
-                             f"valid: {', '.join(CAUSES)}")
-        expected = CAUSES[self.cause]
-        for key in self.parameters:
-            if key not in expected:
-                raise InputError(f"cause '{self.cause}': unknown parameter '{key}'"
-                                 f"{closest_name(key, expected)}; valid: "
-                                 f"{', '.join(expected) or 'none'}")
-        for key in expected:
-            if key not in self.parameters:
-                raise InputError(f"cause '{self.cause}': missing parameter '{key}'")
-            value = self.parameters[key]
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
-                raise InputError(f"cause '{self.cause}': parameter '{key}' must be a finite "
-                                 f"number, got {value!r}")
-        positive = {"damping_scale", "resistance_scale", "mass_scale", "propagation_speed_mps",
-                    "adhesion_coefficient"}
-        for key in expected:
-            if key in positive and not self.parameters[key] > 0:
-                raise InputError(f"cause '{self.cause}': '{key}' must be > 0, got "
-                                 f"{self.parameters[key]!r}")
-
-
-def parse_extension(text: str) -> Extension:
-    """Parse ``CAUSE:PARAM=VALUE[,PARAM=VALUE...]`` (the ``replay --with`` syntax)."""
-    cause, _, rest = text.partition(":")
-    params = {}
-    for item in filter(None, (p.strip() for p in rest.split(","))):
-        key, eq, value = item.partition("=")
-        if not eq:
-            raise InputError(f"--with {text!r}: expected CAUSE:PARAM=VALUE, got {item!r}")
-        try:
-            params[key.strip()] = float(value)
-        except ValueError:
-            raise InputError(f"--with {text!r}: value of {key.strip()} must be a number, "
-                             f"got {value!r}") from None
-    ext_cause = cause.strip()
-    if ext_cause == "locomotive_fault" and "vehicle" in params:
-        params["vehicle"] = int(params["vehicle"])
-    return Extension(ext_cause, params)
-
-
 @dataclass
-class _Knobs:
+class ModelChanges:
+    """What the extensions change in the declared model (the neutral values change nothing):
+    scales of the coupler damping, the Davis c0 and cv terms and the wagon masses, the
+    control-log offset, the brake command's propagation speed, and zones (lists of
+    ``(vehicle index, from_km, to_km)`` without traction, ``(mu, from_km, to_km)`` of
+    adhesion caps)."""
+
     offset_km: float = 0.0
     damping_scale: float = 1.0
     resistance_scale: float = 1.0
@@ -100,37 +43,21 @@ class _Knobs:
     adhesion: list = field(default_factory=list)
 
 
-def _knobs(run: MeasuredRun, extensions) -> _Knobs:
-    knobs = _Knobs()
-    n = run.vehicle_count
-    kinds = [run.vehicle_types[t]["kind"] for t in run.vehicle_type_names()]
+def model_changes(run: MeasuredRun, extensions=()) -> ModelChanges:
+    """The changes of the declared model that *extensions* make, applied in order (each
+    extension's registry entry says how: ``Extension.apply``)."""
+    changes = ModelChanges()
     for ext in extensions:
-        p = ext.parameters
-        if ext.cause == "input_offset":
-            knobs.offset_km += p["offset_km"]
-        elif ext.cause == "coupler_damping":
-            knobs.damping_scale *= p["damping_scale"]
-        elif ext.cause == "running_resistance":
-            knobs.resistance_scale *= p["resistance_scale"]
-        elif ext.cause == "vehicle_mass":
-            knobs.mass_scale *= p["mass_scale"]
-        elif ext.cause == "locomotive_fault":
-            vehicle = int(p["vehicle"])
-            if not 1 <= vehicle <= n or kinds[vehicle - 1] != "locomotive":
-                locos = [i + 1 for i, k in enumerate(kinds) if k == "locomotive"]
-                raise InputError(f"locomotive_fault: vehicle {vehicle} is not a locomotive of "
-                                 f"this train; locomotives are {locos}")
-            knobs.faults.append((vehicle - 1, p["from_km"], p["to_km"]))
-        elif ext.cause == "brake_delay":
-            knobs.propagation_speed_mps = p["propagation_speed_mps"]
-        elif ext.cause == "adhesion_limit":
-            knobs.adhesion.append((p["adhesion_coefficient"], p["from_km"], p["to_km"]))
-    return knobs
+        ext.apply(changes, run)
+    return changes
 
 
-def build_replay_model(run: MeasuredRun, extensions=()) -> tuple[TrainModel, list[ControlEvent]]:
-    """Declared model of the package (with *extensions*) and its control events."""
-    knobs = _knobs(run, extensions)
+def build_replay_model(run: MeasuredRun, extensions=(), *,
+                       changes: ModelChanges | None = None
+                       ) -> tuple[TrainModel, list[ControlEvent]]:
+    """Declared model of the package (with *extensions*, or with *changes* made already)
+    and its control events."""
+    knobs = model_changes(run, extensions) if changes is None else changes
     type_names = run.vehicle_type_names()
     groups = run.traction_groups()
     total_mass = 0.0

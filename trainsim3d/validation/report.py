@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from trainsim3d.validation.diagnose import Diagnosis, describe
+from trainsim3d.validation.diagnose import Diagnosis
 from trainsim3d.validation.package import MeasuredRun
+from trainsim3d.validation.registry import describe
 
 
 def _figure(nrows: int):

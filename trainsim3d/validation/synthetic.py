@@ -2,9 +2,10 @@
 
 Used by the tests and the benchmark: take a base package (its route, train and control log),
 simulate the TRUE model (the declared one with hidden :class:`Extension`\\ s), add Gaussian
-noise like a recorder's and write a new package folder. A hidden ``input_offset`` is written
-into the control log (written km = true km + offset_km), the way a technician's offset arises;
-the other effects live only in the simulated record.
+noise like a recorder's and write a new package folder. A hidden effect that lives in the
+control log (a registry entry with ``in_control_log``: ``input_offset``) is written into it
+(written km = true km + offset_km), the way a technician's offset arises; the other effects
+live only in the simulated record.
 """
 
 from __future__ import annotations
@@ -15,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from trainsim3d.track.gis import read_gis_features
 from trainsim3d.validation.package import CONTROL_COLUMNS, Consist, MeasuredRun
-from trainsim3d.validation.replay import Extension, replay
+from trainsim3d.validation.replay import model_changes, replay
 
 SPEED_NOISE_KMH = 0.15  # the format's recorder noise levels
 COUPLER_NOISE_KN = 4.0
@@ -97,8 +99,8 @@ def make_synthetic_run(base: MeasuredRun, out_dir: str | Path, *, hidden=(), see
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     hidden = tuple(hidden)
-    offset = sum(e.parameters["offset_km"] for e in hidden if e.cause == "input_offset")
-    model_ext = tuple(e for e in hidden if e.cause != "input_offset")
+    model_ext = tuple(e for e in hidden if not e.spec.in_control_log)
+    offset = model_changes(base, [e for e in hidden if e.spec.in_control_log]).offset_km
     t_end = float(base.recorded["time_s"][-1] if duration_s is None else duration_s)
     times = np.arange(0.0, t_end + 1e-9, 1.0) + float(base.recorded["time_s"][0])
     true_controls = {k: np.array(v, float) for k, v in (controls or base.controls).items()}
@@ -135,6 +137,64 @@ def make_synthetic_run(base: MeasuredRun, out_dir: str | Path, *, hidden=(), see
     written["speed_kmh"] = np.interp(seen, lead_km, sim.speed_kmh)
     written["km"] = written["km"] + offset
     write_controls_csv(out / "controls.csv", written)
-    shutil.copyfile(base.path / "track.csv", out / "track.csv")
+    if (base.path / "track.csv").resolve() != (out / "track.csv").resolve():
+        shutil.copyfile(base.path / "track.csv", out / "track.csv")
     (out / "run.toml").write_text(run_toml_text(truth))
     return out
+
+
+# A locomotive and a wagon type with values of the kind a heavy-haul package declares (a
+# 126 t, 3 MW locomotive of 14 notches and a 101 t coal wagon; SI units, the format's keys)
+LOCOMOTIVE_TYPE = {
+    "kind": "locomotive", "mass_kg": 126000.0, "length_m": 20.47,
+    "davis_c0_N_per_kg": 0.0076658, "davis_cv_Ns_per_m_kg": 0.000108,
+    "davis_ca_Ns2_per_m2_kg": 2.06e-05, "coupler_stiffness_N_per_m": 1.0e8,
+    "coupler_damping_Ns_per_m": 1.0e6, "coupler_slack_m": 0.03987,
+    "max_air_brake_N": 80000.0, "max_traction_N": 380000.0,
+    "max_traction_power_W": 3.0e6, "max_dynamic_brake_N": 230000.0,
+    "max_dynamic_brake_power_W": 3.0e6, "notches": 14, "wheelbase_m": 0.0}
+WAGON_TYPE = {
+    "kind": "wagon", "mass_kg": 101090.0, "length_m": 12.07,
+    "davis_c0_N_per_kg": 0.0063625, "davis_cv_Ns_per_m_kg": 0.000108,
+    "davis_ca_Ns2_per_m2_kg": 1.4918e-05, "coupler_stiffness_N_per_m": 4.0e7,
+    "coupler_damping_Ns_per_m": 4.0e5, "coupler_slack_m": 0.0775,
+    "max_air_brake_N": 100000.0, "max_traction_N": 0.0, "max_traction_power_W": 0.0,
+    "max_dynamic_brake_N": 0.0, "max_dynamic_brake_power_W": 0.0, "notches": 0,
+    "wheelbase_m": 8.31}
+# a short route: level, a 1 in 200 rise with a 600 m curve on it, then a 1 in 150 fall
+SHORT_TRACK_ROWS = (("0.000", "Start", 8), ("0.000", "0", 1), ("1.500", "200", 1),
+                    ("1.800", "600", 2), ("2.300", "0", 3), ("3.000", "-150", 1),
+                    ("4.500", "0", 1), ("8.000", "End", 8))
+# control log (true kilometre points): notch up, coast, dynamic brake, notch again
+SHORT_CONTROLS = {"km": [0.0, 1.2, 2.6, 3.4], "trac1_notch": [8, 10, -6, 6],
+                  "trac2_notch": [8, 10, -6, 6], "brake": [0.0, 0.0, 0.0, 0.0],
+                  "speed_kmh": [0.0, 0.0, 0.0, 0.0]}
+
+
+def make_small_package(out_dir: str | Path, *, seed: int, hidden=(), wagons: int = 8,
+                       duration_s: float = 120.0, start_km: float = 0.5,
+                       start_speed_kmh: float = 40.0, coupler_a: int = 2,
+                       name: str = "small-synthetic") -> Path:
+    """Write a complete small measured-run package from nothing but this module's data:
+    two locomotives (traction groups 1 and 2) ahead of *wagons* wagons on
+    :data:`SHORT_TRACK_ROWS`, driven by :data:`SHORT_CONTROLS`, recorded for *duration_s*
+    (the record simulated with the *hidden* extensions, noise seeded by *seed*).
+
+    For tests and examples that need a package but not a real record."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "track.csv").open("w") as fh:
+        fh.write("km,magnitude,type\n")
+        fh.writelines(f"{km},{magnitude},{kind}\n" for km, magnitude, kind in SHORT_TRACK_ROWS)
+    base = MeasuredRun(
+        path=out, name=name, description="written by trainsim3d.validation.synthetic",
+        start_position_km=float(start_km), start_speed_kmh=float(start_speed_kmh),
+        brake_system="ecp", full_application_s=10.0, propagation_speed_mps=280.0,
+        coupler_model="linear_slack", curve_resistance="600_over_R",
+        aerodynamic="lead_vehicle_total_mass", coupler_a=int(coupler_a),
+        consist=(Consist("loco", 1, 1), Consist("loco", 1, 2), Consist("wagon", wagons, 1)),
+        vehicle_types={"loco": dict(LOCOMOTIVE_TYPE), "wagon": dict(WAGON_TYPE)},
+        track=read_gis_features(out / "track.csv"),
+        controls={k: np.array(v, float) for k, v in SHORT_CONTROLS.items()},
+        recorded={"time_s": np.array([0.0, float(duration_s)])})
+    return make_synthetic_run(base, out, hidden=hidden, seed=seed, name=name)
