@@ -63,8 +63,7 @@ FINE_S = 0.1
 
 
 def _start(run):
-    return dict(start_position_m=run.start_position_km * 1000.0,
-                start_speed_mps=run.start_speed_kmh / 3.6)
+    return dict(start_position_m=run.start_position_m, start_speed_mps=run.start_speed_mps)
 
 
 def _fine_step(model):
@@ -169,8 +168,8 @@ def record_errors(run, duration_s, t_s, lead_speed_mps, coupler_force_n):
     keep = t_rec <= duration_s
     speed = np.interp(t_rec[keep], t_s, lead_speed_mps) * 3.6
     force = np.interp(t_rec[keep], t_s, coupler_force_n) / 1e3
-    return (float(np.sqrt(np.mean((speed - run.recorded["speed_kmh"][keep]) ** 2))),
-            float(np.sqrt(np.mean((force - run.recorded["coupler_A_kN"][keep]) ** 2))))
+    return (float(np.sqrt(np.mean((speed - run.recorded["speed_mps"][keep] * 3.6) ** 2))),
+            float(np.sqrt(np.mean((force - run.recorded["coupler_A_n"][keep] / 1e3) ** 2))))
 
 
 def force_jitter_kn(force_n, samples: int = 5):

@@ -94,13 +94,15 @@ def make_run(tmp_path: Path, hidden, *, seed: int, settings: dict | None = None)
     settings = dict(settings or {})
     controls = with_air_braking(base.controls) if settings.pop("air_brake", False) else None
     start = settings.pop("start_position_km", None)
-    speed = None
+    start_m = speed = None
     if start is not None:  # start at the speed the base record shows there
-        speed = float(np.interp(start, base.recorded["distance_km"], base.recorded["speed_kmh"]))
+        start_m = start * 1000.0
+        speed = float(np.interp(start_m, base.recorded["position_m"],
+                                base.recorded["speed_mps"]))
     path = make_synthetic_run(base, tmp_path / f"run-{seed}", hidden=hidden, seed=seed,
                               duration_s=DURATION_S, consist=CONSIST, coupler_a=2,
-                              controls=controls, start_position_km=start,
-                              start_speed_kmh=speed)
+                              controls=controls, start_position_m=start_m,
+                              start_speed_mps=speed)
     return load_measured_run(path)
 
 

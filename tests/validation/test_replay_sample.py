@@ -34,7 +34,7 @@ def test_offset_compensated_replay_reproduces_record(run):
     # coupler force: the record's noise is 4 kN; slack-action transients add a few tens of kN
     assert errors["coupler_A_rmse_kN"] < 60.0
     # the simulated kilometre point follows the precise recorder within 5 m everywhere
-    assert np.max(np.abs(sim.distance_km - run.recorded["distance_km"])) < 0.005
+    assert np.max(np.abs(sim.distance_km * 1000.0 - run.recorded["position_m"])) < 5.0
 
 
 def test_naive_replay_does_not(run):

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from trainsim3d.errors import InputError
+
+# refuse a replay whose vehicle-steps (vehicles x recorded span / step) exceed this: at the
+# kernel's 13-19 ns per vehicle-step it is several minutes of computing, a mistyped --dt
+MAX_VEHICLE_STEPS = 2e10
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -23,38 +28,67 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "chosen from the stiffest coupler)")
 
 
+def _diagnosis_file(path: Path) -> list:
+    from trainsim3d.validation.registry import Extension
+
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise InputError(f"--with {path}: not a UTF-8 text file") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"--with {path}: not valid JSON: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"--with {path}: cannot read ({exc.strerror or exc})") from None
+    if not isinstance(data, dict) or "cause" not in data:
+        raise InputError(f"--with {path}: expected a diagnosis (a JSON object with a 'cause' "
+                         "key, as 'trainsim3d diagnose' writes)")
+    cause, parameters = data["cause"], data.get("parameters", {})
+    if not isinstance(cause, str) or not isinstance(parameters, dict):
+        raise InputError(f"--with {path}: 'cause' must be a name and 'parameters' an object")
+    return [] if cause == "none" else [Extension(cause, dict(parameters))]
+
+
 def extensions_from_args(items: list[str]) -> list:
-    from trainsim3d.validation.registry import Extension, parse_extension
+    from trainsim3d.validation.registry import parse_extension
 
     extensions = []
     for item in items:
         path = Path(item)
-        if path.suffix == ".json" and path.is_file():
-            try:
-                data = json.loads(path.read_text())
-            except json.JSONDecodeError as exc:
-                raise InputError(f"{path}: not valid JSON: {exc}") from None
-            cause = data.get("cause")
-            if cause is None:
-                raise InputError(f"{path}: expected a diagnosis with a 'cause' key")
-            if cause != "none":
-                extensions.append(Extension(cause, dict(data.get("parameters", {}))))
+        if path.suffix == ".json":
+            if not path.is_file():
+                raise InputError(f"--with {path}: file not found")
+            extensions.extend(_diagnosis_file(path))
         else:
             extensions.append(parse_extension(item))
     return extensions
 
 
+def _check_dt(dt_s: float | None, measured) -> None:
+    if dt_s is None:
+        return
+    if not (math.isfinite(dt_s) and dt_s > 0):
+        raise InputError(f"--dt must be a positive time step in s, got {dt_s!r}")
+    t = measured.recorded["time_s"]
+    steps = float(t[-1] - t[0]) / dt_s * measured.vehicle_count
+    if steps > MAX_VEHICLE_STEPS:
+        raise InputError(f"--dt {dt_s:g} s: {measured.vehicle_count} vehicles over "
+                         f"{float(t[-1] - t[0]):g} s are {steps:.3g} vehicle-steps, more than "
+                         f"{MAX_VEHICLE_STEPS:.0e} (hours of computing); give a larger step "
+                         "or none (chosen from the stiffest coupler)")
+
+
 def run(args: argparse.Namespace) -> int:
+    from trainsim3d.commands.outputs import check_output_file, write_file_atomically
     from trainsim3d.validation.package import load_measured_run
     from trainsim3d.validation.replay import replay, replay_errors
 
-    measured = load_measured_run(args.run_dir)
+    # everything that can be checked is checked before the simulation runs
+    out = check_output_file(args.output)
     extensions = extensions_from_args(args.extensions)
+    measured = load_measured_run(args.run_dir)
+    _check_dt(args.dt, measured)
     sim = replay(measured, extensions, dt_s=args.dt)
-    out = Path(args.output)
-    if out.parent and not out.parent.exists():
-        out.parent.mkdir(parents=True, exist_ok=True)
-    sim.write_csv(out)
+    write_file_atomically(out, sim.write_csv)
     if args.json:
         result = replay_errors(measured, sim)
         result["extensions"] = [{"cause": e.cause, "parameters": e.parameters}

@@ -217,7 +217,7 @@ def _route_km(ev: Evaluator) -> tuple[float, float, np.ndarray]:
     run = ev.run
     lengths = np.array([run.vehicle_types[t]["length_m"] for t in run.vehicle_type_names()])
     behind = np.concatenate([[0.0], np.cumsum(0.5 * (lengths[:-1] + lengths[1:]))]) / 1000.0
-    d = run.recorded["distance_km"]
+    d = run.recorded["position_m"] / 1000.0
     return float(d[0] - behind[-1] - ZONE_MARGIN_KM), float(d[-1] + ZONE_MARGIN_KM), behind
 
 
@@ -344,11 +344,11 @@ def linear_fault_zones(ev: Evaluator, base=(), *, candidates: int = LOCATOR_CAND
         return []
     run = ev.run
     n = sim.time_s.size
-    s_km = np.maximum.accumulate(np.asarray(run.recorded["distance_km"][:n], float))
+    s_km = np.maximum.accumulate(np.asarray(run.recorded["position_m"][:n] / 1000.0, float))
     sim_km = np.maximum.accumulate(np.asarray(sim.distance_km, float))
     if not s_km[-1] > s_km[0] or not sim_km[-1] > sim_km[0]:
         return []
-    v_rec = np.asarray(run.recorded["speed_kmh"][:n], float) / 3.6
+    v_rec = np.asarray(run.recorded["speed_mps"][:n], float)
     v_sim = np.interp(s_km, sim_km, sim.speed_kmh) / 3.6
     mask = ev.fit_mask[:n] & (s_km <= sim_km[-1])
     interval = float(np.median(np.diff(sim.time_s))) if n > 1 else 1.0
@@ -425,7 +425,7 @@ def fit_locomotive_fault(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     by_group: dict[int, list[int]] = {}
     for v in locos:
         by_group.setdefault(groups[v - 1], []).append(v)
-    d = run.recorded["distance_km"]
+    d = run.recorded["position_m"] / 1000.0
     starts = []
     for group, members in sorted(by_group.items()):
         rep = members[0]
@@ -475,7 +475,7 @@ def fit_adhesion_limit(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     mu_full = min(max(run.vehicle_types[names[i]]["max_traction_N"],
                       run.vehicle_types[names[i]]["max_dynamic_brake_N"])
                   / (run.vehicle_types[names[i]]["mass_kg"] * G_MPS2) for i in locos)
-    d = run.recorded["distance_km"]
+    d = run.recorded["position_m"] / 1000.0
     starts = []
     for fraction in (0.6, 0.35, 0.2):
         whole = {"adhesion_coefficient": round(fraction * mu_full, 4), "from_km": lo_km,

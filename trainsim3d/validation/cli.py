@@ -50,20 +50,27 @@ def _print_text(d) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from trainsim3d.validation.diagnose import diagnose
+    from trainsim3d.commands.outputs import check_output_folder, write_folder_atomically
+    from trainsim3d.validation.diagnose import check_candidates, diagnose
     from trainsim3d.validation.package import load_measured_run
 
-    measured = load_measured_run(args.run_dir)
+    # everything that can be checked is checked before the diagnosis runs
+    if args.output:
+        check_output_folder(args.output, marker="diagnosis.json")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
     candidates = tuple(c.strip() for c in args.candidates.split(",") if c.strip())
     if not candidates:
         raise InputError("--candidates: give at least one cause")
+    check_candidates(candidates)
+    measured = load_measured_run(args.run_dir)
     say = None if (args.quiet or args.json) else (lambda text: print(f"... {text}",
                                                                      file=sys.stderr))
     d = diagnose(measured, candidates=candidates, progress=say, workers=args.workers)
     if args.output:
         from trainsim3d.validation.report import write_report
 
-        write_report(measured, d, args.output)
+        write_folder_atomically(args.output, lambda tmp: write_report(measured, d, tmp))
     if args.json:
         print(json.dumps(d.as_dict()))
     else:

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trainsim3d.units import mps_to_kmh
 from trainsim3d.validation.package import MeasuredRun
 from trainsim3d.validation.replay import ReplayResult
 
@@ -28,9 +29,17 @@ class Residuals:
         return self.speed_kmh if name == "speed_kmh" else self.coupler_a_kn
 
 
+def record_channels(run: MeasuredRun) -> dict:
+    """The record in the units the comparison reports (the format's: s, km, km/h, kN):
+    ``time_s``, ``distance_km``, ``speed_kmh``, ``coupler_A_kN``."""
+    rec = run.recorded
+    return {"time_s": rec["time_s"], "distance_km": rec["position_m"] / 1000.0,
+            "speed_kmh": mps_to_kmh(rec["speed_mps"]), "coupler_A_kN": rec["coupler_A_n"] / 1000.0}
+
+
 def residuals(run: MeasuredRun, sim: ReplayResult) -> Residuals:
     n = len(sim.time_s)
-    rec = run.recorded
+    rec = record_channels(run)
     return Residuals(time_s=rec["time_s"][:n].copy(), distance_km=rec["distance_km"][:n].copy(),
                      speed_kmh=rec["speed_kmh"][:n] - sim.speed_kmh,
                      coupler_a_kn=rec["coupler_A_kN"][:n] - sim.coupler_a_kn)

@@ -316,6 +316,25 @@ def _confirm_all(ev: Evaluator, ranked_fits, *, workers: int, block_s: float) ->
     return nominal, out
 
 
+def check_candidates(candidates) -> None:
+    """Every candidate must be a diagnosable cause of the registry."""
+    for c in candidates:
+        if c not in DIAGNOSABLE:
+            raise InputError(f"--candidates: unknown candidate cause '{c}'"
+                             f"{closest_name(c, DIAGNOSABLE)}; "
+                             f"valid: {', '.join(DIAGNOSABLE)}")
+
+
+def check_record_length(run: MeasuredRun, *, block_s: float) -> None:
+    """The record must hold a fitting and a held-out block (two blocks of *block_s*) and the
+    samples the noise estimate needs."""
+    t = run.recorded["time_s"]
+    if t.size < 10 or float(t[-1] - t[0]) < 2.0 * block_s:
+        raise InputError(f"{run.path / 'recorded.csv'}: {t.size} samples over "
+                         f"{float(t[-1] - t[0]):g} s; a diagnosis needs at least {2 * block_s:g} s "
+                         f"(a fitting and a held-out block of {block_s:g} s) and 10 samples")
+
+
 def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float = 30.0,
              progress=None, workers: int | None = None) -> Diagnosis:
     """Diagnose *run*: fit every candidate cause, choose one (or ``none``), measure the gain.
@@ -324,10 +343,8 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
     ``workers``: processes fitting the candidates at once (default :func:`default_workers`);
     the diagnosis is the same for any number.
     """
-    for c in candidates:
-        if c not in DIAGNOSABLE:
-            raise InputError(f"unknown candidate cause '{c}'{closest_name(c, DIAGNOSABLE)}; "
-                             f"valid: {', '.join(DIAGNOSABLE)}")
+    check_candidates(candidates)
+    check_record_length(run, block_s=block_s)
     start = time.perf_counter()
     say = progress or (lambda text: None)
     ev = Evaluator(run, block_s=block_s)

@@ -22,6 +22,7 @@ import numpy as np
 from trainsim3d.forces import couplers as cp
 from trainsim3d.longitudinal.solver import stiffest_slope_n_per_m
 from trainsim3d.validation.compare import (JITTER_WINDOW_S, Residuals, jitter_level_shift,
+                                           record_channels,
                                            jitter_mismatch, jitter_power, normalised_mse,
                                            residuals)
 from trainsim3d.validation.package import MeasuredRun
@@ -65,7 +66,7 @@ class Evaluator:
     def __init__(self, run: MeasuredRun, *, block_s: float = 30.0,
                  sigma: dict | None = None):
         self.run = run
-        rec = run.recorded
+        rec = record_channels(run)
         self.sigma = sigma or {
             "speed_kmh": max(noise_sigma(rec["speed_kmh"]), SIGMA_FLOOR["speed_kmh"]),
             "coupler_A_kN": max(noise_sigma(rec["coupler_A_kN"]), SIGMA_FLOOR["coupler_A_kN"])}

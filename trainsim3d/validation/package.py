@@ -3,7 +3,17 @@
 A package is a folder with ``run.toml``, ``track.csv`` (GIS features), ``controls.csv`` (the
 handwritten control log) and ``recorded.csv`` (the electronic recorder). Every defect (missing
 file or column, NaN, non-monotonic time or kilometre points, values out of range, an
-instrumented coupler that does not exist) is reported with the file, row or key.
+instrumented coupler that does not exist, a record whose units do not fit together, a gap in
+the record) is reported with the file, row (as a text editor counts lines: the header is line
+1) or key, and values in the file's units. The checks are made on the file's values; the
+:class:`MeasuredRun` holds SI (metres, m/s, newtons, seconds), converted once here.
+
+The record's units are checked for plausibility, since a column written in the wrong unit is
+otherwise silently wrong (metres read as kilometres) or makes a replay run for weeks (times in
+milliseconds): the kilometre points must advance by the distance the speeds give over the
+times, ``d(-1) - d(0) = sum 0.5 (v_i + v_i+1) (t_i+1 - t_i) / 3600`` (km, km/h, s), to within
+a speedometer's error. The ratio of the two names the mistake: about 1000 for kilometre points
+in metres, 3.6 for speeds in m/s, 1/1000 for times in milliseconds.
 """
 
 from __future__ import annotations
@@ -18,6 +28,7 @@ from trainsim3d.errors import InputError
 from trainsim3d.params.csvfile import read_csv_rows
 from trainsim3d.params.schema import Field, check_table, read_toml
 from trainsim3d.track.gis import GisFeatures, read_gis_features
+from trainsim3d.units import kmh_to_mps
 
 VEHICLE_TYPE_FIELDS = (
     Field("kind", "str", choices=("locomotive", "wagon")),
@@ -57,6 +68,20 @@ CONSIST_FIELDS = (Field("type", "str"), Field("count", "int", min=1, max=1000),
                   Field("traction_group", "int", required=False, default=1, min=1, max=9))
 CONTROL_COLUMNS = ("km", "trac1_notch", "trac2_notch", "brake", "speed_kmh")
 RECORD_COLUMNS = ("time_s", "distance_km", "speed_kmh", "coupler_A_kN", "brake_cylinder_frac")
+# Record plausibility. The ratio (distance run) / (distance from speed x time) of a sound record
+# is 1 within the speedometer's error (a few per cent; wheel wear and slip stay below 10 %):
+# outside RATIO_OK the units do not fit together. The mistakes named: kilometre points in
+# metres (ratio 1000), speeds in m/s (3.6), times in milliseconds (1/1000), each accepted
+# within a factor 1.4 either way of its ratio (between the nearest two, 3.6 and 1, lies 1.9).
+RATIO_OK = (0.75, 1.33)
+UNIT_MISTAKES = ((1000.0, "distance_km", "metres instead of kilometres"),
+                 (3.6, "speed_kmh", "m/s instead of km/h"),
+                 (1e-3, "time_s", "milliseconds instead of seconds"))
+RATIO_CHECK_MIN_KM = 0.05  # below this distance (both ways) a record is at standstill: no check
+# The recorder samples every second; a dropout of some minutes still replays, a longer gap is
+# two records in one file (or a clock jump), and simulating through it would take hours.
+MAX_RECORD_GAP_S = 600.0
+MAX_RECORD_SPAN_S = 86400.0  # a trial run's record covers hours, not days
 
 
 @dataclass(frozen=True)
@@ -68,14 +93,21 @@ class Consist:
 
 @dataclass(frozen=True)
 class MeasuredRun:
-    """A measured-run package, checked and converted (kilometres stay kilometres here, as in
-    the files; conversion to SI happens where the model is built)."""
+    """A measured-run package, checked and converted to SI.
+
+    ``controls``: the control log, arrays ``position_m`` (the logged kilometre points),
+    ``trac1_notch``, ``trac2_notch``, ``brake`` (0..1) and ``speed_mps`` (the speed written).
+    ``recorded``: the record, arrays ``time_s``, ``position_m`` (lead vehicle's centre),
+    ``speed_mps``, ``coupler_A_n`` (tension positive) and, if recorded,
+    ``brake_cylinder_frac``; both hold ``line``, each row's line in its file (header = 1).
+    ``track`` is in metres (:class:`GisFeatures`); the vehicle types
+    keep the format's SI keys."""
 
     path: Path
     name: str
     description: str
-    start_position_km: float
-    start_speed_kmh: float
+    start_position_m: float
+    start_speed_mps: float
     brake_system: str
     full_application_s: float
     propagation_speed_mps: float
@@ -86,8 +118,8 @@ class MeasuredRun:
     consist: tuple
     vehicle_types: dict
     track: GisFeatures
-    controls: dict  # column -> np.ndarray
-    recorded: dict  # column -> np.ndarray
+    controls: dict  # SI column -> np.ndarray (see the class docstring)
+    recorded: dict  # SI column -> np.ndarray
 
     @property
     def vehicle_count(self) -> int:
@@ -108,7 +140,10 @@ class MeasuredRun:
 
 def read_numeric_csv(path: Path, columns: tuple[str, ...], *, required: tuple[str, ...] = None
                      ) -> dict[str, np.ndarray]:
-    """Read a CSV of numbers with named columns; NaN, text and missing columns are errors."""
+    """Read a CSV of numbers with named columns; NaN, text and missing columns are errors.
+
+    The result also holds ``"line"``: each data row's line number in the file (header = 1),
+    blank lines skipped, for the messages of later checks."""
     required = columns if required is None else required
     header, rows = read_csv_rows(path, expected=",".join(columns))
     missing = [c for c in required if c not in header]
@@ -117,9 +152,11 @@ def read_numeric_csv(path: Path, columns: tuple[str, ...], *, required: tuple[st
                          f"{','.join(columns)}, got {','.join(header)}")
     index = {c: header.index(c) for c in columns if c in header}
     data: dict[str, list[float]] = {c: [] for c in index}
+    lines = []
     for row_no, row in enumerate(rows, start=2):
         if not row or all(not cell.strip() for cell in row):
             continue
+        lines.append(row_no)
         for c, j in index.items():
             cell = row[j].strip() if j < len(row) else ""
             try:
@@ -134,25 +171,86 @@ def read_numeric_csv(path: Path, columns: tuple[str, ...], *, required: tuple[st
     out = {c: np.array(vals, dtype=float) for c, vals in data.items()}
     if not out or len(next(iter(out.values()))) == 0:
         raise InputError(f"{path}: no data rows")
+    out["line"] = np.array(lines, dtype=int)
     return out
 
 
-def _check_range(path, name, values, low, high, unit):
+def _check_range(path, table, name, low, high, unit):
+    values = table[name]
     bad = np.flatnonzero((values < low) | (values > high))
     if bad.size:
-        row = int(bad[0]) + 2
+        row = int(table["line"][bad[0]])
         raise InputError(f"{path}: row {row}, column {name}: {values[bad[0]]:g} {unit} is out of "
                          f"range; expected [{low:g}, {high:g}] {unit} (a unit mistake?)")
 
 
-def _check_increasing(path, name, values, *, strict):
+def _check_increasing(path, table, name, *, strict):
+    values = table[name]
     steps = np.diff(values)
     bad = np.flatnonzero(steps <= 0 if strict else steps < 0)
     if bad.size:
-        row = int(bad[0]) + 3
+        row = int(table["line"][bad[0] + 1])
         word = "increase" if strict else "not decrease"
         raise InputError(f"{path}: row {row}, column {name}: must {word} "
                          f"({values[bad[0] + 1]:g} after {values[bad[0]]:g})")
+
+
+def check_record(path: Path, recorded: dict) -> None:
+    """Units and times of a record (values in the file's units: s, km, km/h).
+
+    First a known unit mistake (:func:`record_unit_ratio` near one of ``UNIT_MISTAKES``),
+    then gaps and span (:func:`check_record_times`), then any other disagreement of distance
+    and speed."""
+    ratio = record_unit_ratio(recorded)
+    for expected, column, mistake in UNIT_MISTAKES:
+        if expected / 1.4 <= ratio <= expected * 1.4:
+            raise InputError(f"{path}: column {column} looks like {mistake}: "
+                             f"{_ratio_facts(recorded, ratio)}")
+    check_record_times(path, recorded)
+    if not RATIO_OK[0] <= ratio <= RATIO_OK[1]:
+        raise InputError(f"{path}: columns distance_km, speed_kmh and time_s do not fit "
+                         f"together (a unit mistake?): {_ratio_facts(recorded, ratio)}")
+
+
+def record_unit_ratio(recorded: dict) -> float:
+    """(distance run) / (distance from speed x time) of a record in the file's units; 1.0
+    for a record at standstill (below :data:`RATIO_CHECK_MIN_KM` both ways)."""
+    t, d, v = recorded["time_s"], recorded["distance_km"], recorded["speed_kmh"]
+    if t.size < 2:
+        return 1.0
+    run_km = float(d[-1] - d[0])
+    speed_km = float(np.sum(0.5 * (np.abs(v[1:]) + np.abs(v[:-1])) * np.diff(t))) / 3600.0
+    if max(run_km, speed_km) < RATIO_CHECK_MIN_KM:
+        return 1.0
+    return run_km / speed_km if speed_km > 0 else math.inf
+
+
+def _ratio_facts(recorded: dict, ratio: float) -> str:
+    t, d, v = recorded["time_s"], recorded["distance_km"], recorded["speed_kmh"]
+    run_km = float(d[-1] - d[0])
+    speed_km = float(np.sum(0.5 * (np.abs(v[1:]) + np.abs(v[:-1])) * np.diff(t))) / 3600.0
+    return (f"distance_km advances by {run_km:.6g} (from {d[0]:g} to {d[-1]:g}) while "
+            f"speed_kmh (mean {float(np.mean(np.abs(v))):.4g}) over time_s {t[0]:g} to "
+            f"{t[-1]:g} gives {speed_km:.6g} km (ratio {ratio:.4g}; expected 1 within "
+            f"{RATIO_OK[0]:g} to {RATIO_OK[1]:g})")
+
+
+def check_record_times(path: Path, recorded: dict) -> None:
+    """No gap longer than :data:`MAX_RECORD_GAP_S`, no record longer than
+    :data:`MAX_RECORD_SPAN_S`."""
+    t = recorded["time_s"]
+    steps = np.diff(t)
+    if steps.size and float(steps.max()) > MAX_RECORD_GAP_S:
+        j = int(np.argmax(steps))
+        raise InputError(f"{path}: row {int(recorded['line'][j + 1])}, column time_s: a gap of "
+                         f"{steps[j]:g} s ({t[j]:g} s to {t[j + 1]:g} s); the recorder samples "
+                         f"every second and gaps up to {MAX_RECORD_GAP_S:g} s are replayed "
+                         "(two records in one file, or times in milliseconds?)")
+    span = float(t[-1] - t[0])
+    if span > MAX_RECORD_SPAN_S:
+        raise InputError(f"{path}: column time_s: the record spans {span:g} s (from {t[0]:g} s to "
+                         f"{t[-1]:g} s); expected at most {MAX_RECORD_SPAN_S:g} s (one trial run; "
+                         "times in milliseconds?)")
 
 
 def load_measured_run(path: str | Path) -> MeasuredRun:
@@ -198,33 +296,52 @@ def load_measured_run(path: str | Path) -> MeasuredRun:
     track = read_gis_features(path / "track.csv")
     controls = read_numeric_csv(path / "controls.csv", CONTROL_COLUMNS)
     cpath = path / "controls.csv"
-    _check_increasing(cpath, "km", controls["km"], strict=False)
-    _check_range(cpath, "brake", controls["brake"], 0.0, 1.0, "(fraction)")
-    _check_range(cpath, "speed_kmh", controls["speed_kmh"], 0.0, 400.0, "km/h")
+    _check_increasing(cpath, controls, "km", strict=False)
+    _check_range(cpath, controls, "brake", 0.0, 1.0, "(fraction)")
+    _check_range(cpath, controls, "speed_kmh", 0.0, 400.0, "km/h")
     for col in ("trac1_notch", "trac2_notch"):
         vals = controls[col]
         if np.any(vals != np.round(vals)):
-            row = int(np.flatnonzero(vals != np.round(vals))[0]) + 2
-            raise InputError(f"{cpath}: row {row}, column {col}: notches are whole numbers, "
-                             f"got {vals[row - 2]:g}")
+            j = int(np.flatnonzero(vals != np.round(vals))[0])
+            raise InputError(f"{cpath}: row {int(controls['line'][j])}, column {col}: notches "
+                             f"are whole numbers, got {vals[j]:g}")
         max_notch = max((t["notches"] for t in types.values() if t["kind"] == "locomotive"),
                         default=0)
-        _check_range(cpath, col, vals, -max_notch, max_notch, "(notch)")
+        _check_range(cpath, controls, col, -max_notch, max_notch, "(notch)")
     recorded = read_numeric_csv(path / "recorded.csv", RECORD_COLUMNS,
                                 required=RECORD_COLUMNS[:4])
     rpath = path / "recorded.csv"
-    _check_increasing(rpath, "time_s", recorded["time_s"], strict=True)
-    _check_increasing(rpath, "distance_km", recorded["distance_km"], strict=False)
-    _check_range(rpath, "speed_kmh", recorded["speed_kmh"], -1.0, 400.0, "km/h")
-    _check_range(rpath, "coupler_A_kN", recorded["coupler_A_kN"], -20000.0, 20000.0, "kN")
+    _check_increasing(rpath, recorded, "time_s", strict=True)
+    _check_increasing(rpath, recorded, "distance_km", strict=False)
+    _check_range(rpath, recorded, "speed_kmh", -1.0, 400.0, "km/h")
+    _check_range(rpath, recorded, "coupler_A_kN", -20000.0, 20000.0, "kN")
     if "brake_cylinder_frac" in recorded:
-        _check_range(rpath, "brake_cylinder_frac", recorded["brake_cylinder_frac"], -0.1, 1.1,
-                     "(fraction)")
+        _check_range(rpath, recorded, "brake_cylinder_frac", -0.1, 1.1, "(fraction)")
+    check_record(rpath, recorded)
     return MeasuredRun(
         path=path, name=top["name"], description=top["description"],
-        start_position_km=start["position_km"], start_speed_kmh=start["speed_kmh"],
+        start_position_m=start["position_km"] * 1000.0,
+        start_speed_mps=kmh_to_mps(start["speed_kmh"]),
         brake_system=brakes["system"], full_application_s=brakes["full_application_s"],
         propagation_speed_mps=brakes["propagation_speed_mps"],
         coupler_model=model["coupler"], curve_resistance=model["curve_resistance"],
         aerodynamic=model["aerodynamic"], coupler_a=instr["coupler_A"], consist=tuple(consist),
-        vehicle_types=types, track=track, controls=controls, recorded=recorded)
+        vehicle_types=types, track=track, controls=controls_si(controls),
+        recorded=record_si(recorded))
+
+
+def controls_si(controls: dict) -> dict:
+    """The control log's columns (file units: km, km/h) in SI."""
+    return {"position_m": controls["km"] * 1000.0, "trac1_notch": controls["trac1_notch"],
+            "trac2_notch": controls["trac2_notch"], "brake": controls["brake"],
+            "speed_mps": kmh_to_mps(controls["speed_kmh"]), "line": controls["line"]}
+
+
+def record_si(recorded: dict) -> dict:
+    """The record's columns (file units: s, km, km/h, kN) in SI."""
+    out = {"time_s": recorded["time_s"], "position_m": recorded["distance_km"] * 1000.0,
+           "speed_mps": kmh_to_mps(recorded["speed_kmh"]),
+           "coupler_A_n": recorded["coupler_A_kN"] * 1000.0, "line": recorded["line"]}
+    if "brake_cylinder_frac" in recorded:
+        out["brake_cylinder_frac"] = recorded["brake_cylinder_frac"]
+    return out

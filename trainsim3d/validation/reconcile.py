@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trainsim3d.errors import InputError
+from trainsim3d.units import mps_to_kmh
 from trainsim3d.validation.package import MeasuredRun
 
 MAD_TO_SIGMA = 1.4826  # standard deviation of a Gaussian per median absolute deviation
@@ -72,10 +73,11 @@ def estimate_offset_km(run: MeasuredRun, *, max_offset_km: float = 5.0,
     ``km - offset``. Rows falling outside the record count at the mismatch of the worst row,
     so that an offset cannot win by pushing rows out of the record.
     """
-    c_km = run.controls["km"]
-    c_v = run.controls["speed_kmh"]
-    d = run.recorded["distance_km"]
-    v = run.recorded["speed_kmh"]
+    # kilometres and km/h: the offset and the mismatch are reported in the log's units
+    c_km = run.controls["position_m"] / 1000.0
+    c_v = mps_to_kmh(run.controls["speed_mps"])
+    d = run.recorded["position_m"] / 1000.0
+    v = mps_to_kmh(run.recorded["speed_mps"])
 
     def mismatch(offsets):
         out = np.empty(len(offsets))

@@ -122,7 +122,7 @@ CAUSES: dict[str, Cause] = {c.name: c for c in (
           "(logged point = true point + offset)", _apply_offset,
           fitter=fitters.fit_input_offset, fit_cost=3, in_control_log=True),
     Cause("coupler_damping",
-          (Parameter("damping_scale", "", 0.01, 100.0, 0.1, 10.0, 9, log=True),),
+          (Parameter("damping_scale", "", 1e-8, 1e3, 0.1, 10.0, 9, log=True),),
           "the coupler damping is {damping_scale:.3g} times the declared value",
           _apply_damping, fitter=fitters.fit_coupler_damping, statistic="jitter", fit_cost=2),
     Cause("running_resistance",
@@ -227,7 +227,10 @@ def parse_extension(text: str) -> Extension:
         value = params.get(p.name)
         if p.integer and value is not None and math.isfinite(value) and value == int(value):
             params[p.name] = int(value)
-    return Extension(c.name, params)
+    try:
+        return Extension(c.name, params)
+    except InputError as exc:
+        raise InputError(f"--with {text!r}: {exc}") from None
 
 
 def describe(name: str, parameters: dict) -> str:

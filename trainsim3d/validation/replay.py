@@ -20,7 +20,7 @@ from trainsim3d.longitudinal.model import (BrakeSpec, BrakeSystem, TractionSpec,
                                            linear_slack_row)
 from trainsim3d.longitudinal.profile import profile_from_gis
 from trainsim3d.longitudinal.solver import solve, stable_step_s
-from trainsim3d.units import G_MPS2
+from trainsim3d.units import G_MPS2, mps_to_kmh
 from trainsim3d.validation.package import MeasuredRun
 
 BRAKE_SPEED_REGULARISATION_MPS = 0.3  # declared model: b F_max min(1, v / 0.3 m/s)
@@ -123,12 +123,13 @@ def build_replay_model(run: MeasuredRun, extensions=(), *,
                        grade_sampling="centre", faults=faults, adhesion_zones=tuple(zones),
                        name=run.name)
     c = run.controls
+    lines = c.get("line", np.arange(2, len(c["position_m"]) + 2))
     events = []
-    for k in range(len(c["km"])):
+    for k in range(len(c["position_m"])):
         events.append(ControlEvent(
-            position_m=(c["km"][k] - knobs.offset_km) * 1000.0,
+            position_m=c["position_m"][k] - knobs.offset_km * 1000.0,
             notches={1: float(c["trac1_notch"][k]), 2: float(c["trac2_notch"][k])},
-            brake=float(c["brake"][k]), label=f"controls.csv row {k + 2}"))
+            brake=float(c["brake"][k]), label=f"controls.csv row {int(lines[k])}"))
     return model, events
 
 
@@ -171,8 +172,8 @@ def replay(run: MeasuredRun, extensions=(), *, dt_s: float | None = None,
         raise InputError(f"time step must be > 0 s, got {dt_s!r}")
     dt = interval / math.ceil(interval / dt - 1e-9)
     result = solve(model, events, duration_s=max(t_end - t_rec[0], interval),
-                   start_position_m=run.start_position_km * 1000.0,
-                   start_speed_mps=run.start_speed_kmh / 3.6, dt_s=dt,
+                   start_position_m=run.start_position_m,
+                   start_speed_mps=run.start_speed_mps, dt_s=dt,
                    output_interval_s=interval)
     t_sim = result.t_s + t_rec[0]
     times = t_rec[t_rec <= t_end + 1e-9]
@@ -202,5 +203,6 @@ def rmse(a, b) -> float:
 def replay_errors(run: MeasuredRun, sim: ReplayResult) -> dict:
     """RMSE of speed (km/h) and instrumented coupler force (kN) against the record."""
     n = len(sim.time_s)
-    return {"speed_rmse_kmh": rmse(sim.speed_kmh, run.recorded["speed_kmh"][:n]),
-            "coupler_A_rmse_kN": rmse(sim.coupler_a_kn, run.recorded["coupler_A_kN"][:n])}
+    rec = run.recorded
+    return {"speed_rmse_kmh": rmse(sim.speed_kmh, mps_to_kmh(rec["speed_mps"][:n])),
+            "coupler_A_rmse_kN": rmse(sim.coupler_a_kn, rec["coupler_A_n"][:n] / 1000.0)}

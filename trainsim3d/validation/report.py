@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trainsim3d.validation.compare import record_channels
 from trainsim3d.validation.diagnose import Diagnosis
 from trainsim3d.validation.package import MeasuredRun
 from trainsim3d.validation.registry import describe
@@ -26,7 +27,7 @@ def _figure(nrows: int):
 def plot_series(run: MeasuredRun, diagnosis: Diagnosis, path: Path, *, against: str) -> None:
     """Record, nominal and extended simulation of speed and coupler_A force over time
     (``against="time"``) or position (``"position"``)."""
-    rec = run.recorded
+    rec = record_channels(run)
     base, ext = diagnosis.baseline_sim, diagnosis.extended_sim
     n = len(base.time_s)
     x = rec["time_s"][:n] if against == "time" else rec["distance_km"][:n]
@@ -50,7 +51,7 @@ def plot_series(run: MeasuredRun, diagnosis: Diagnosis, path: Path, *, against: 
 
 def plot_residuals(run: MeasuredRun, diagnosis: Diagnosis, path: Path) -> None:
     """Residuals (record - simulation) before and after the extension, over time."""
-    rec = run.recorded
+    rec = record_channels(run)
     base, ext = diagnosis.baseline_sim, diagnosis.extended_sim
     n = len(base.time_s)
     t = rec["time_s"][:n]

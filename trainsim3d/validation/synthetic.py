@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.track.gis import read_gis_features
+from trainsim3d.units import kmh_to_mps, mps_to_kmh
 from trainsim3d.validation.package import CONTROL_COLUMNS, Consist, MeasuredRun
 from trainsim3d.validation.replay import model_changes, replay
 
@@ -34,11 +35,29 @@ def _toml_value(value) -> str:
     return '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def _file_value(si_value: float, to_si, from_si) -> float:
+    """The file-unit number that reads back as exactly *si_value* (``to_si(x) == si_value``):
+    ``from_si(si_value)`` or one of its neighbouring floats, so that a package written from a
+    :class:`MeasuredRun` replays bit for bit the same start state."""
+    x = float(from_si(si_value))
+    candidates = [x]
+    up = down = x
+    for _ in range(4):
+        up, down = float(np.nextafter(up, np.inf)), float(np.nextafter(down, -np.inf))
+        candidates += [down, up]
+    for c in candidates:
+        if to_si(c) == si_value:
+            return c
+    return x
+
+
 def run_toml_text(run: MeasuredRun) -> str:
     """The ``run.toml`` of a :class:`MeasuredRun` (format version 1)."""
     lines = [f"name = {_toml_value(run.name)}", f"description = {_toml_value(run.description)}",
              "format_version = 1", "", "[start]",
-             f"position_km = {run.start_position_km!r}", f"speed_kmh = {run.start_speed_kmh!r}",
+             "position_km = "
+             f"{_file_value(run.start_position_m, lambda km: km * 1000.0, lambda m: m / 1e3)!r}",
+             f"speed_kmh = {_file_value(run.start_speed_mps, kmh_to_mps, mps_to_kmh)!r}",
              "", "[brakes]", f"system = {_toml_value(run.brake_system)}",
              f"full_application_s = {run.full_application_s!r}"]
     if run.brake_system == "pneumatic":
@@ -65,12 +84,15 @@ def run_toml_text(run: MeasuredRun) -> str:
 
 
 def write_controls_csv(path: Path, controls: dict) -> None:
+    """Write a control log given in SI (``MeasuredRun.controls``) in the format's units."""
+    km = controls["position_m"] / 1000.0
+    speed_kmh = mps_to_kmh(controls["speed_mps"])
     with Path(path).open("w") as fh:
         fh.write(",".join(CONTROL_COLUMNS) + "\n")
-        for k in range(len(controls["km"])):
-            fh.write(f"{controls['km'][k]:.3f},{int(controls['trac1_notch'][k])},"
+        for k in range(len(km)):
+            fh.write(f"{km[k]:.3f},{int(controls['trac1_notch'][k])},"
                      f"{int(controls['trac2_notch'][k])},{controls['brake'][k]:.3f},"
-                     f"{int(round(controls['speed_kmh'][k]))}\n")
+                     f"{int(round(speed_kmh[k]))}\n")
 
 
 def with_air_braking(controls: dict, *, level: float = 0.08) -> dict:
@@ -88,12 +110,12 @@ def make_synthetic_run(base: MeasuredRun, out_dir: str | Path, *, hidden=(), see
                        duration_s: float | None = None, consist=None, coupler_a: int | None = None,
                        controls: dict | None = None, speed_noise_kmh: float = SPEED_NOISE_KMH,
                        coupler_noise_kn: float = COUPLER_NOISE_KN, dt_s: float | None = None,
-                       start_position_km: float | None = None,
-                       start_speed_kmh: float | None = None, name: str | None = None) -> Path:
+                       start_position_m: float | None = None,
+                       start_speed_mps: float | None = None, name: str | None = None) -> Path:
     """Write a measured-run package simulated from *base* with the *hidden* extensions.
 
     ``consist`` (a list of ``(type, count, traction_group)``), ``coupler_a``, ``controls``
-    (true kilometre points), ``duration_s`` and the start state override the base's. Noise is Gaussian with a
+    (SI columns as ``MeasuredRun.controls``, true positions), ``duration_s`` and the start state override the base's. Noise is Gaussian with a
     generator seeded by *seed*. Returns the package folder.
     """
     out = Path(out_dir)
@@ -103,17 +125,18 @@ def make_synthetic_run(base: MeasuredRun, out_dir: str | Path, *, hidden=(), see
     offset = model_changes(base, [e for e in hidden if e.spec.in_control_log]).offset_km
     t_end = float(base.recorded["time_s"][-1] if duration_s is None else duration_s)
     times = np.arange(0.0, t_end + 1e-9, 1.0) + float(base.recorded["time_s"][0])
-    true_controls = {k: np.array(v, float) for k, v in (controls or base.controls).items()}
+    true_controls = {k: np.array(v, float) for k, v in (controls or base.controls).items()
+                     if k != "line"}
     changes = {"recorded": {"time_s": times}, "controls": true_controls,
                "name": name or f"{base.name}-synthetic"}
     if consist is not None:
         changes["consist"] = tuple(Consist(t, int(n), int(g)) for t, n, g in consist)
     if coupler_a is not None:
         changes["coupler_a"] = int(coupler_a)
-    if start_position_km is not None:
-        changes["start_position_km"] = float(start_position_km)
-    if start_speed_kmh is not None:
-        changes["start_speed_kmh"] = float(start_speed_kmh)
+    if start_position_m is not None:
+        changes["start_position_m"] = float(start_position_m)
+    if start_speed_mps is not None:
+        changes["start_speed_mps"] = float(start_speed_mps)
     truth = dataclasses.replace(base, **changes)
     sim = replay(truth, model_ext, dt_s=dt_s)
     rng = np.random.default_rng(seed)
@@ -128,14 +151,14 @@ def make_synthetic_run(base: MeasuredRun, out_dir: str | Path, *, hidden=(), see
     # the technician writes down the speed read at each row; the log covers the run: the row
     # in force at the start and the rows passed before the end
     lead_km = sim.distance_km
-    km = true_controls["km"]
+    km = true_controls["position_m"] / 1000.0
     before = np.flatnonzero(km <= lead_km[0])
     first = before[-1] if before.size else 0
     keep = (np.arange(km.size) >= first) & (km <= lead_km[-1])
     written = {k: v[keep] for k, v in true_controls.items()}
-    seen = np.clip(written["km"], lead_km[0], lead_km[-1])
-    written["speed_kmh"] = np.interp(seen, lead_km, sim.speed_kmh)
-    written["km"] = written["km"] + offset
+    seen = np.clip(km[keep], lead_km[0], lead_km[-1])
+    written["speed_mps"] = kmh_to_mps(np.interp(seen, lead_km, sim.speed_kmh))
+    written["position_m"] = (km[keep] + offset) * 1000.0
     write_controls_csv(out / "controls.csv", written)
     if (base.path / "track.csv").resolve() != (out / "track.csv").resolve():
         shutil.copyfile(base.path / "track.csv", out / "track.csv")
@@ -166,9 +189,9 @@ SHORT_TRACK_ROWS = (("0.000", "Start", 8), ("0.000", "0", 1), ("1.500", "200", 1
                     ("1.800", "600", 2), ("2.300", "0", 3), ("3.000", "-150", 1),
                     ("4.500", "0", 1), ("8.000", "End", 8))
 # control log (true kilometre points): notch up, coast, dynamic brake, notch again
-SHORT_CONTROLS = {"km": [0.0, 1.2, 2.6, 3.4], "trac1_notch": [8, 10, -6, 6],
+SHORT_CONTROLS = {"position_m": [0.0, 1200.0, 2600.0, 3400.0], "trac1_notch": [8, 10, -6, 6],
                   "trac2_notch": [8, 10, -6, 6], "brake": [0.0, 0.0, 0.0, 0.0],
-                  "speed_kmh": [0.0, 0.0, 0.0, 0.0]}
+                  "speed_mps": [0.0, 0.0, 0.0, 0.0]}  # speeds: written from the record
 
 
 def make_small_package(out_dir: str | Path, *, seed: int, hidden=(), wagons: int = 8,
@@ -188,7 +211,7 @@ def make_small_package(out_dir: str | Path, *, seed: int, hidden=(), wagons: int
         fh.writelines(f"{km},{magnitude},{kind}\n" for km, magnitude, kind in SHORT_TRACK_ROWS)
     base = MeasuredRun(
         path=out, name=name, description="written by trainsim3d.validation.synthetic",
-        start_position_km=float(start_km), start_speed_kmh=float(start_speed_kmh),
+        start_position_m=float(start_km) * 1000.0, start_speed_mps=kmh_to_mps(start_speed_kmh),
         brake_system="ecp", full_application_s=10.0, propagation_speed_mps=280.0,
         coupler_model="linear_slack", curve_resistance="600_over_R",
         aerodynamic="lead_vehicle_total_mass", coupler_a=int(coupler_a),
