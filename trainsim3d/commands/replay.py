@@ -45,7 +45,12 @@ def _diagnosis_file(path: Path) -> list:
     cause, parameters = data["cause"], data.get("parameters", {})
     if not isinstance(cause, str) or not isinstance(parameters, dict):
         raise InputError(f"--with {path}: 'cause' must be a name and 'parameters' an object")
-    return [] if cause == "none" else [Extension(cause, dict(parameters))]
+    if cause == "none":
+        return []
+    try:
+        return [Extension(cause, dict(parameters))]
+    except InputError as exc:
+        raise InputError(f"--with {path}: {exc}") from None
 
 
 def extensions_from_args(items: list[str]) -> list:
