@@ -51,8 +51,6 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from trainsim3d.errors import InputError, closest_name
 from trainsim3d.validation.causes import CandidateFit, refine
 from trainsim3d.validation.compare import (by_position, concentration, error_summary,
@@ -62,7 +60,7 @@ from trainsim3d.validation.package import MeasuredRun
 from trainsim3d.validation.reconcile import estimate_offset_km
 from trainsim3d.validation.registry import (CAUSES, DIAGNOSABLE, Extension, describe,
                                             fit_candidate)
-from trainsim3d.validation.replay import ReplayResult, replay_errors
+from trainsim3d.validation.replay import ReplayResult
 
 DEFAULT_CANDIDATES = DIAGNOSABLE
 PARAM_PENALTY = 0.02  # log-units of held-out J per fitted parameter (2 % per parameter)

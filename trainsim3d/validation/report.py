@@ -6,8 +6,6 @@ import html
 import json
 from pathlib import Path
 
-import numpy as np
-
 from trainsim3d.validation.compare import record_channels
 from trainsim3d.validation.diagnose import Diagnosis
 from trainsim3d.validation.package import MeasuredRun

@@ -115,8 +115,9 @@ def make_synthetic_run(base: MeasuredRun, out_dir: str | Path, *, hidden=(), see
     """Write a measured-run package simulated from *base* with the *hidden* extensions.
 
     ``consist`` (a list of ``(type, count, traction_group)``), ``coupler_a``, ``controls``
-    (SI columns as ``MeasuredRun.controls``, true positions), ``duration_s`` and the start state override the base's. Noise is Gaussian with a
-    generator seeded by *seed*. Returns the package folder.
+    (SI columns as ``MeasuredRun.controls``, true positions), ``duration_s`` and the start
+    state (``start_position_m``, ``start_speed_mps``) override the base's. Noise is Gaussian
+    with a generator seeded by *seed*. Returns the package folder.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
