@@ -252,3 +252,32 @@ def test_replay_rerun_replaces_the_csv_whole(package, tmp_path, capsys):
     rows = out.read_text().splitlines()
     assert rows[0] == "time_s,distance_km,speed_kmh,coupler_A_kN" and len(rows) == 122
     assert not list(tmp_path.glob(".*partial*"))
+
+
+def test_start_off_the_track(package, tmp_path, capsys):
+    toml = package / "run.toml"
+    toml.write_text(toml.read_text().replace("position_km = 0.5", "position_km = -3.0"))
+    _both_fail(capsys, package, tmp_path, "run.toml [start] position_km: -3 km is off the "
+               "track (track.csv covers km 0 to 8)")
+
+
+def test_record_beyond_the_track(package, tmp_path, capsys):
+    lines = (package / "track.csv").read_text().splitlines()
+    # the route now ends at km 2.3 (its last feature), the record runs on to km 2.5
+    (package / "track.csv").write_text("\n".join(lines[:6]) + "\n")
+    data = _record(package)
+    row = int(np.flatnonzero(data[:, 1] > 2.3)[0]) + 2  # line in the file (header = 1)
+    _both_fail(capsys, package, tmp_path, f"recorded.csv: row {row}, column distance_km:",
+               "is off the track (track.csv covers km 0 to 2.3)")
+
+
+def test_sampling_that_needs_more_memory_than_a_machine(package, tmp_path, capsys):
+    data = _record(package)
+    extra = data[0] + 1e-5 * (data[1] - data[0])  # one sample 10 microseconds in
+    _write_record(package, np.vstack([data[:1], extra, data[1:]]))
+    out = tmp_path / "replayed.csv"
+    err = _fails(capsys, ["replay", str(package), "-o", str(out)])
+    # 120 s at 1e-5 s for 10 vehicles: 1.2e7 samples x 10 x 6 arrays x 8 B = 5.76 GB
+    assert "replaying 10 vehicles at the record's 1e-05 s sampling over 120 s needs 5.76 GB" \
+        in err
+    assert not out.exists()

@@ -253,6 +253,24 @@ def check_record_times(path: Path, recorded: dict) -> None:
                          "times in milliseconds?)")
 
 
+def check_on_track(track: GisFeatures, *, start_km: float, recorded: dict, toml_path: Path,
+                   record_path: Path) -> None:
+    """The lead vehicle's start and recorded kilometre points lie on the track of track.csv
+    (from its first to its last feature): beyond it the gradient and curvature would be
+    guesses, and the replay would go on silently."""
+    lo, hi = track.start_m / 1000.0, track.end_m / 1000.0
+    where = f"(track.csv covers km {lo:g} to {hi:g})"
+    if not lo <= start_km <= hi:
+        raise InputError(f"{toml_path} [start] position_km: {start_km:g} km is off the track "
+                         f"{where}")
+    d = recorded["distance_km"]
+    off = np.flatnonzero((d < lo) | (d > hi))
+    if off.size:
+        j = int(off[0])
+        raise InputError(f"{record_path}: row {int(recorded['line'][j])}, column distance_km: "
+                         f"{d[j]:g} km is off the track {where}")
+
+
 def load_measured_run(path: str | Path) -> MeasuredRun:
     """Read and check a measured-run package folder."""
     path = Path(path)
@@ -318,6 +336,8 @@ def load_measured_run(path: str | Path) -> MeasuredRun:
     if "brake_cylinder_frac" in recorded:
         _check_range(rpath, recorded, "brake_cylinder_frac", -0.1, 1.1, "(fraction)")
     check_record(rpath, recorded)
+    check_on_track(track, start_km=start["position_km"], recorded=recorded,
+                   toml_path=toml_path, record_path=rpath)
     return MeasuredRun(
         path=path, name=top["name"], description=top["description"],
         start_position_m=start["position_km"] * 1000.0,

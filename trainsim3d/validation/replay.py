@@ -24,6 +24,11 @@ from trainsim3d.units import G_MPS2, mps_to_kmh
 from trainsim3d.validation.package import MeasuredRun
 
 BRAKE_SPEED_REGULARISATION_MPS = 0.3  # declared model: b F_max min(1, v / 0.3 m/s)
+# the solver keeps six (samples x vehicles) arrays of float64 (positions, speeds, coupler
+# forces, traction, brake fraction and force); a replay needing more than this is refused
+# before it allocates them (the record's sampling or span is then not a trial run's)
+OUTPUT_ARRAYS = 6
+MAX_OUTPUT_BYTES = 2e9
 
 
 @dataclass
@@ -171,6 +176,13 @@ def replay(run: MeasuredRun, extensions=(), *, dt_s: float | None = None,
     if not dt > 0:
         raise InputError(f"time step must be > 0 s, got {dt_s!r}")
     dt = interval / math.ceil(interval / dt - 1e-9)
+    samples = math.floor(max(t_end - t_rec[0], interval) / interval) + 1
+    need = samples * model.n_vehicles * 8.0 * OUTPUT_ARRAYS
+    if need > MAX_OUTPUT_BYTES:
+        raise InputError(f"{run.path / 'recorded.csv'}: replaying {model.n_vehicles} vehicles "
+                         f"at the record's {interval:g} s sampling over {t_end - t_rec[0]:g} s "
+                         f"needs {need / 1e9:.3g} GB of results; at most "
+                         f"{MAX_OUTPUT_BYTES / 1e9:g} GB (fewer samples, or a shorter record)")
     result = solve(model, events, duration_s=max(t_end - t_rec[0], interval),
                    start_position_m=run.start_position_m,
                    start_speed_mps=run.start_speed_mps, dt_s=dt,
