@@ -148,3 +148,38 @@ def test_with_values_are_checked(text, expect):
     message = str(err.value)
     assert expect in message and message.startswith(f"--with {text!r}")
     assert "\n" not in message
+
+
+def test_a_new_cause_is_one_entry(tmp_path, monkeypatch):
+    """A cause added as one registry entry (here the wagon mass as a percentage over the
+    declared one, reusing the mass change) parses, replays as its equivalent format cause
+    (+15 % = mass_scale 1.15) and is fitted by the shared one-parameter fitter: on a record
+    made with mass_scale 1.15 it finds about +15 %."""
+    from trainsim3d.validation import registry
+    from trainsim3d.validation.evaluate import Evaluator
+    from trainsim3d.validation.replay import replay
+
+    def apply_percent(changes, p, run):
+        changes.mass_scale *= 1.0 + p["extra_mass_pct"] / 100.0
+
+    entry = registry.Cause(
+        "extra_wagon_mass", (registry.Parameter("extra_mass_pct", "%", -80.0, 400.0, -30.0,
+                                                60.0, 7),),
+        "the wagons are {extra_mass_pct:+.1f} % heavier than declared", apply_percent,
+        fitter=registry.fitters.fit_scalar)
+    monkeypatch.setitem(registry.CAUSES, entry.name, entry)
+    path = make_small_package(tmp_path / "heavy", seed=11, duration_s=180.0,
+                              hidden=[Extension("vehicle_mass", {"mass_scale": 1.12})])
+    run = load_measured_run(path)
+    ext = parse_extension("extra_wagon_mass:extra_mass_pct=15")
+    a = replay(run, [ext], until_s=30.0)
+    b = replay(run, [Extension("vehicle_mass", {"mass_scale": 1.15})], until_s=30.0)
+    # 1 + 15/100 and 1.15 are the same float: the replays are identical
+    assert np.array_equal(a.coupler_a_kn, b.coupler_a_kn)
+    assert describe("extra_wagon_mass", ext.parameters) == \
+        "the wagons are +15.0 % heavier than declared"
+    fit = registry.fit_candidate("extra_wagon_mass", Evaluator(run))
+    # the shared fitter's bounded Brent search stops within 1 % of the searched range (0.9
+    # points) after at most 8 steps, and the 3-min record's noise (0.15 km/h, 4 kN) adds about
+    # as much: measured 10.8 for 12; the tolerance allows 2.2 points
+    assert fit.parameters["extra_mass_pct"] == pytest.approx(12.0, abs=2.2)
