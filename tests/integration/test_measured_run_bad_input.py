@@ -281,3 +281,27 @@ def test_sampling_that_needs_more_memory_than_a_machine(package, tmp_path, capsy
     assert "replaying 10 vehicles at the record's 1e-05 s sampling over 120 s needs 5.76 GB" \
         in err
     assert not out.exists()
+
+
+def test_rerun_replaces_the_previous_results_whole(package, tmp_path, capsys, monkeypatch):
+    """A rerun into a previous run's folder leaves only the new run's files (no old plot
+    beside new results)."""
+    import trainsim3d.validation.cli as cli_module
+    import trainsim3d.validation.diagnose as diagnose_module
+    import trainsim3d.validation.report as report_module
+
+    previous = tmp_path / "diag"
+    previous.mkdir()
+    (previous / "diagnosis.json").write_text('{"cause": "none"}')
+    (previous / "objective.png").write_bytes(b"old plot")
+
+    def new_results(run, diagnosis, out_dir):
+        (Path(out_dir) / "diagnosis.json").write_text('{"cause": "vehicle_mass"}')
+
+    monkeypatch.setattr(diagnose_module, "diagnose", lambda *a, **k: object())
+    monkeypatch.setattr(report_module, "write_report", new_results)
+    monkeypatch.setattr(cli_module, "_print_text", lambda d: None)
+    assert main(["diagnose", str(package), "--quiet", "-o", str(previous)]) == 0
+    assert [p.name for p in previous.iterdir()] == ["diagnosis.json"]
+    assert json.loads((previous / "diagnosis.json").read_text())["cause"] == "vehicle_mass"
+    assert not list(tmp_path.glob(".*"))
