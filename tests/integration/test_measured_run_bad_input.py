@@ -305,3 +305,14 @@ def test_rerun_replaces_the_previous_results_whole(package, tmp_path, capsys, mo
     assert [p.name for p in previous.iterdir()] == ["diagnosis.json"]
     assert json.loads((previous / "diagnosis.json").read_text())["cause"] == "vehicle_mass"
     assert not list(tmp_path.glob(".*"))
+
+
+def test_start_state_that_is_not_the_records(package, tmp_path, capsys):
+    toml = package / "run.toml"
+    text = toml.read_text()
+    toml.write_text(text.replace("position_km = 0.5", "position_km = 1.5"))
+    _both_fail(capsys, package, tmp_path, "recorded.csv: row 2, column distance_km: the record "
+               "starts at 0.5 km but run.toml [start] position_km is 1.5 km")
+    toml.write_text(text.replace("speed_kmh = 40.0", "speed_kmh = 80.0"))
+    _both_fail(capsys, package, tmp_path, "row 2, column speed_kmh: the record starts at",
+               "[start] speed_kmh is 80 km/h")

@@ -82,6 +82,11 @@ RATIO_CHECK_MIN_KM = 0.05  # below this distance (both ways) a record is at stan
 # two records in one file (or a clock jump), and simulating through it would take hours.
 MAX_RECORD_GAP_S = 600.0
 MAX_RECORD_SPAN_S = 86400.0  # a trial run's record covers hours, not days
+# The record starts where [start] says (the format: the lead vehicle's centre at position_km
+# when the record starts): its first sample may differ by the recorder's first interval and
+# the rounding of the start state, not by more than these.
+START_MISMATCH_KM = 0.1
+START_MISMATCH_KMH = 5.0
 
 
 @dataclass(frozen=True)
@@ -271,6 +276,23 @@ def check_on_track(track: GisFeatures, *, start_km: float, recorded: dict, toml_
                          f"{d[j]:g} km is off the track {where}")
 
 
+def check_start_matches_record(start: dict, recorded: dict, *, toml_path: Path,
+                               record_path: Path) -> None:
+    """The record's first sample is the start state of run.toml (file units: km, km/h)."""
+    line = int(recorded["line"][0])
+    d0, v0 = float(recorded["distance_km"][0]), float(recorded["speed_kmh"][0])
+    if abs(d0 - start["position_km"]) > START_MISMATCH_KM:
+        raise InputError(f"{record_path}: row {line}, column distance_km: the record starts at "
+                         f"{d0:g} km but {toml_path.name} [start] position_km is "
+                         f"{start['position_km']:g} km; expected the same point (within "
+                         f"{START_MISMATCH_KM:g} km)")
+    if abs(v0 - start["speed_kmh"]) > START_MISMATCH_KMH:
+        raise InputError(f"{record_path}: row {line}, column speed_kmh: the record starts at "
+                         f"{v0:g} km/h but {toml_path.name} [start] speed_kmh is "
+                         f"{start['speed_kmh']:g} km/h; expected the same speed (within "
+                         f"{START_MISMATCH_KMH:g} km/h)")
+
+
 def load_measured_run(path: str | Path) -> MeasuredRun:
     """Read and check a measured-run package folder."""
     path = Path(path)
@@ -338,6 +360,7 @@ def load_measured_run(path: str | Path) -> MeasuredRun:
     check_record(rpath, recorded)
     check_on_track(track, start_km=start["position_km"], recorded=recorded,
                    toml_path=toml_path, record_path=rpath)
+    check_start_matches_record(start, recorded, toml_path=toml_path, record_path=rpath)
     return MeasuredRun(
         path=path, name=top["name"], description=top["description"],
         start_position_m=start["position_km"] * 1000.0,
