@@ -316,3 +316,12 @@ def test_start_state_that_is_not_the_records(package, tmp_path, capsys):
     toml.write_text(text.replace("speed_kmh = 40.0", "speed_kmh = 80.0"))
     _both_fail(capsys, package, tmp_path, "row 2, column speed_kmh: the record starts at",
                "[start] speed_kmh is 80 km/h")
+
+
+def test_conflicting_control_rows_at_one_km(package, tmp_path, capsys):
+    lines = (package / "controls.csv").read_text().splitlines()
+    km = lines[2].split(",")[0]
+    lines.insert(3, f"{km},3,3,0.000,60")  # line 4: same km as line 3, other notches
+    (package / "controls.csv").write_text("\n".join(lines) + "\n")
+    _both_fail(capsys, package, tmp_path, f"controls.csv: rows 3 and 4 set different controls "
+               f"at the same kilometre point {float(km):g} km")

@@ -200,6 +200,18 @@ def _check_increasing(path, table, name, *, strict):
                          f"({values[bad[0] + 1]:g} after {values[bad[0]]:g})")
 
 
+def check_no_conflicting_controls(path: Path, controls: dict) -> None:
+    """Two rows at one kilometre point must not set different controls (the later would
+    silently override the earlier)."""
+    km = controls["km"]
+    settings = np.column_stack([controls[c] for c in ("trac1_notch", "trac2_notch", "brake")])
+    for j in np.flatnonzero(np.diff(km) == 0):
+        if not np.array_equal(settings[j], settings[j + 1]):
+            a, b = int(controls["line"][j]), int(controls["line"][j + 1])
+            raise InputError(f"{path}: rows {a} and {b} set different controls at the same "
+                             f"kilometre point {km[j]:g} km; expected one row per point")
+
+
 def check_record(path: Path, recorded: dict) -> None:
     """Units and times of a record (values in the file's units: s, km, km/h).
 
@@ -348,6 +360,7 @@ def load_measured_run(path: str | Path) -> MeasuredRun:
         max_notch = max((t["notches"] for t in types.values() if t["kind"] == "locomotive"),
                         default=0)
         _check_range(cpath, controls, col, -max_notch, max_notch, "(notch)")
+    check_no_conflicting_controls(cpath, controls)
     recorded = read_numeric_csv(path / "recorded.csv", RECORD_COLUMNS,
                                 required=RECORD_COLUMNS[:4])
     rpath = path / "recorded.csv"
