@@ -217,6 +217,8 @@ def parse_extension(text: str) -> Extension:
         key, eq, value = item.partition("=")
         if not eq:
             raise InputError(f"--with {text!r}: expected CAUSE:PARAM=VALUE, got {item!r}")
+        if key.strip() in params:
+            raise InputError(f"--with {text!r}: {key.strip()} is given twice")
         try:
             params[key.strip()] = float(value)
         except ValueError:

@@ -141,6 +141,10 @@ def test_zone_causes(run):
     ("input_offset:offset_km=1e6", "offset_km = 1e+06 km is outside the cause's range"),
     ("input_offset:offset=1", "unknown parameter 'offset' (did you mean 'offset_km'?)"),
     ("vehicle_mas:mass_scale=1", "unknown cause 'vehicle_mas' (did you mean 'vehicle_mass'?)"),
+    ("vehicle_mass:mass_scale=1,mass_scale=2", "mass_scale is given twice"),
+    ("vehicle_mass:mass_scale", "expected CAUSE:PARAM=VALUE, got 'mass_scale'"),
+    ("vehicle_mass:mass_scale=heavy", "value of mass_scale must be a number, got 'heavy'"),
+    ("locomotive_fault:vehicle=1,from_km=1", "missing parameter 'to_km'"),
 ])
 def test_with_values_are_checked(text, expect):
     with pytest.raises(InputError) as err:
