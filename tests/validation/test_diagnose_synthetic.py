@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from trainsim3d.validation.diagnose import diagnose
-from trainsim3d.validation.package import load_measured_run
+from trainsim3d.units import kmh_to_mps
+from trainsim3d.validation.package import RECORD_COLUMNS, load_measured_run, read_numeric_csv
 from trainsim3d.validation.registry import Extension
 from trainsim3d.validation.replay import replay, replay_errors
 from trainsim3d.validation.synthetic import make_synthetic_run, with_air_braking
@@ -96,9 +97,11 @@ def make_run(tmp_path: Path, hidden, *, seed: int, settings: dict | None = None)
     start = settings.pop("start_position_km", None)
     start_m = speed = None
     if start is not None:  # start at the speed the base record shows there
+        # interpolated in the file's units (km, km/h), as the runs were first made: the
+        # slack train is chaotic, and a start speed one rounding away gives another record
+        rec = read_numeric_csv(Path(SAMPLE) / "recorded.csv", RECORD_COLUMNS)
         start_m = start * 1000.0
-        speed = float(np.interp(start_m, base.recorded["position_m"],
-                                base.recorded["speed_mps"]))
+        speed = kmh_to_mps(float(np.interp(start, rec["distance_km"], rec["speed_kmh"])))
     path = make_synthetic_run(base, tmp_path / f"run-{seed}", hidden=hidden, seed=seed,
                               duration_s=DURATION_S, consist=CONSIST, coupler_a=2,
                               controls=controls, start_position_m=start_m,
