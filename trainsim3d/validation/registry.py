@@ -114,9 +114,9 @@ def _apply_adhesion(changes: ModelChanges, p: dict, run) -> None:
 # Allowed ranges (checked on every extension) hold any value a real train could show and
 # refuse the absurd ones that a typing or unit mistake gives (mass_scale = 1e-30): wagons
 # from nearly empty to five times their declared mass, resistance 0.05 to 20 times, damping
-# down to 1e-8 of the declared value (the sampling-and-damping study of Chou & Xia 2007 goes
-# far below 1 %) and up to 1000 times, the brake command from walking pace to 10 km/s, adhesion
-# 0.005 to 2, a log offset of +-20 km. The fitting ranges lie inside them.
+# 1e-8 to 1000 times the declared value (Chou & Xia 2007, section 3.6, compare d = 0 to d = k,
+# scales 0 to 100 of a declared 1e-2 k), the brake command from walking pace to 10 km/s,
+# adhesion 0.005 to 2, a log offset of +-20 km. The fitting ranges lie inside them.
 # kilometre points a zone may name (the range of a package's [start] position_km)
 _FROM_KM = Parameter("from_km", "km", -1e4, 1e5)
 _TO_KM = Parameter("to_km", "km", -1e4, 1e5)
