@@ -47,14 +47,20 @@ class SolverSettings:
     """Time-integration settings of a 3-D run.
 
     ``step_s`` is fixed (no adaptive step): the 1-D coupling and the hooks rely on one call per
-    step. ``spectral_radius`` is generalized-alpha's numerical damping at infinite frequency.
+    step. ``newton_absolute_tolerance`` 1e-4 (Exudyn's scaled residual): with 1e-6 a wheelset
+    on Hertz contact and moving rail masses (links of 1e8 N/m) stalled at its residual floor
+    in a state at rest (measured); 1e-4 ran, and on rigid track both gave the same wheel loads
+    to the 5 digits printed (55.886 kN). ``spectral_radius`` is generalized-alpha's numerical
+    damping at infinite frequency. ``connector_jacobian_numerical`` sets Exudyn's numerical
+    differentiation of connectors (no effect measured on the contact connectors).
     """
 
     step_s: float = 5e-4
     spectral_radius: float = 0.8
     newton_relative_tolerance: float = 1e-6
-    newton_absolute_tolerance: float = 1e-6
+    newton_absolute_tolerance: float = 1e-4
     newton_max_iterations: int = 25
+    connector_jacobian_numerical: bool = False
     check_finite_every: int = 20
 
     def __post_init__(self) -> None:
@@ -104,6 +110,7 @@ class MbsModel:
         self._last_step_start = -math.inf
         self._steps_done = 0
         self._failure: str | None = None
+        self._stop_reason: str | None = None
         self._assembled = False
 
     # --- building -------------------------------------------------------------------------
@@ -111,12 +118,13 @@ class MbsModel:
                        position_m: Sequence[float], rotation: np.ndarray | None = None,
                        velocity_mps: Sequence[float] = (0.0, 0.0, 0.0),
                        angular_velocity_radps: Sequence[float] = (0.0, 0.0, 0.0),
-                       graphics: list | None = None) -> BodyHandle:
+                       graphics: list | None = None, gravity: bool = True) -> BodyHandle:
         """Add a rigid body with a rotation-vector (Lie group) node; return its handle.
 
         ``inertia_kgm2`` is ``(Ixx, Iyy, Izz)`` about the centre of mass in body axes, or a
         full 3x3 tensor. ``rotation`` is the body-to-global rotation matrix (identity if None);
-        ``velocity_mps`` and ``angular_velocity_radps`` are global.
+        ``velocity_mps`` and ``angular_velocity_radps`` are global. ``gravity=False`` leaves
+        the body weightless (track masses, whose weight belongs to the track's reference state).
         """
         if name in self.bodies:
             raise InputError(f"3-D model: body name '{name}' is used twice")
@@ -137,7 +145,7 @@ class MbsModel:
             referenceRotationMatrix=rot,
             initialVelocity=[float(v) for v in velocity_mps],
             initialAngularVelocity=[float(v) for v in angular_velocity_radps],
-            gravity=[0.0, 0.0, -self.gravity_mps2],
+            gravity=[0.0, 0.0, -self.gravity_mps2 if gravity else 0.0],
             nodeType=exu.NodeType.RotationRotationVector,
             graphicsDataList=graphics or [])
         node = int(self._mbs.GetObject(obj)["nodeNumber"])
@@ -181,6 +189,71 @@ class MbsModel:
         """A rigid marker fixed to ground at a global point and frame (index, mbs/ only)."""
         return self._rigid_marker(self._ground, position_m, rotation)
 
+    def add_force(self, body: BodyHandle, force_n: Callable[[float], Sequence[float]], *,
+                  local_position_m: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """Apply the global force ``force_n(t_s)`` (N, 3 components) at a body point."""
+        marker = self._mbs.AddMarker(eii.MarkerBodyPosition(
+            bodyNumber=body._object, localPosition=[float(v) for v in local_position_m]))
+        self._assembled = False
+        self._mbs.AddLoad(eii.LoadForceVector(
+            markerNumber=marker, loadVector=[0.0, 0.0, 0.0], bodyFixed=False,
+            loadVectorUserFunction=lambda mbs, t, load: [float(v) for v in force_n(t)]))
+
+    def add_torque(self, body: BodyHandle, torque_nm: Callable[[float], Sequence[float]], *,
+                   body_fixed: bool = True) -> None:
+        """Apply the torque ``torque_nm(t_s)`` (N m, 3 components in body axes, or global
+        axes with ``body_fixed=False``) to a body."""
+        marker = self._rigid_marker(body._object, (0.0, 0.0, 0.0), None)
+        self._mbs.AddLoad(eii.LoadTorqueVector(
+            markerNumber=marker, loadVector=[0.0, 0.0, 0.0], bodyFixed=bool(body_fixed),
+            loadVectorUserFunction=lambda mbs, t, load: [float(v) for v in torque_nm(t)]))
+
+    def add_spring_to_ground(self, body: BodyHandle, *, stiffness: Sequence[float],
+                             damping: Sequence[float],
+                             local_rotation: np.ndarray | None = None) -> None:
+        """A 6-axis spring-damper between a body and ground at the body's current pose.
+
+        ``stiffness``/``damping`` are the diagonals (3 translations N/m, 3 Tait-Bryan angles
+        N m/rad) in the joint axes, which are the body axes turned by ``local_rotation``; keep
+        a free large rotation (wheel spin) on the joint's third axis.
+        """
+        rot = np.eye(3) if local_rotation is None else np.asarray(local_rotation, dtype=float)
+        position = self.position(body)
+        ground = self.ground_marker(position, self.rotation(body) @ rot)
+        marker = self._rigid_marker(body._object, (0.0, 0.0, 0.0), rot)
+        self._mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
+            markerNumbers=[ground, marker], stiffness=np.diag(stiffness).tolist(),
+            damping=np.diag(damping).tolist(),
+            visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))
+
+    def add_generalized_force(self, bodies: Sequence[BodyHandle],
+                              function: Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+                              ) -> None:
+        """One force element over several bodies: ``function(t_s, q, q_t)`` returns the
+        generalized forces of all their coordinates at once (an ``ObjectGenericODE2``).
+
+        Per body (rotation-vector nodes) the six coordinates are the displacement from the
+        reference position and the rotation vector added to the reference one (rotation matrix
+        by Rodrigues' formula of their sum, see :meth:`reference_coordinates`), their rates the
+        global velocity and the *body-frame* angular velocity; the generalized forces are the
+        global force and the body-frame moment. Exudyn differentiates the element numerically
+        over all its coordinates.
+        """
+        nodes = [b._node for b in bodies]
+        size = 6 * len(nodes)
+        zero = np.zeros((size, size))
+        self._assembled = False
+        self._mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=nodes, massMatrix=zero, stiffnessMatrix=zero, dampingMatrix=zero,
+            forceVector=[0.0] * size,
+            forceUserFunction=lambda mbs, t, index, q, q_t: function(t, np.asarray(q),
+                                                                      np.asarray(q_t))))
+
+    def reference_coordinates(self, body: BodyHandle) -> np.ndarray:
+        """Reference position (3) and rotation vector (3) of a body's node."""
+        return np.asarray(self._mbs.GetNodeParameter(body._node, "referenceCoordinates"),
+                          dtype=float)
+
     @property
     def mbs(self):
         """The Exudyn ``MainSystem`` (for builders inside :mod:`trainsim3d.mbs` only)."""
@@ -195,6 +268,16 @@ class MbsModel:
         if not (interval_s > 0.0 and math.isfinite(interval_s)):
             raise InputError(f"3-D output interval {interval_s!r} s; expected > 0")
         self._samplers.append((float(interval_s), sampler))
+
+    def request_stop(self, reason: str) -> None:
+        """End the running solve after the current step without an error (an event reached:
+        a flange climbed, a target speed met); :attr:`stop_reason` keeps *reason*."""
+        self._stop_reason = str(reason)
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why the last solve ended early (``None`` if it ran to its end time)."""
+        return self._stop_reason
 
     def assemble(self) -> None:
         """Make the system consistent (done by :meth:`solve` and the state accessors)."""
@@ -246,6 +329,7 @@ class MbsModel:
         ti.newton.relativeTolerance = s.newton_relative_tolerance
         ti.newton.absoluteTolerance = s.newton_absolute_tolerance
         ti.newton.maxIterations = s.newton_max_iterations
+        ti.newton.numericalDifferentiation.forODE2Connectors = s.connector_jacobian_numerical
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ss.parallel.numberOfThreads = 1
         ss.solution.file.write = False
@@ -287,7 +371,7 @@ class MbsModel:
         except SolverError as exc:
             self._failure = str(exc)
             return False
-        return True
+        return self._stop_reason is None
 
     def solve(self, end_time_s: float) -> None:
         """Integrate from t = 0 to *end_time_s* with the fixed-step generalized-alpha solver.
@@ -307,8 +391,11 @@ class MbsModel:
                                         solverType=exu.DynamicSolverType.GeneralizedAlpha)
         except (RuntimeError, ValueError) as exc:
             ok = False
-            self._failure = self._failure or f"the solver stopped: {str(exc).splitlines()[0]}"
+            if self._stop_reason is None:
+                self._failure = self._failure or f"the solver stopped: {str(exc).splitlines()[0]}"
         t_now = float(self._mbs.systemData.GetTime())
+        if self._stop_reason is not None and self._failure is None:
+            return
         if self._failure is None and not ok:
             self._failure = "Newton iterations did not converge"
         if self._failure is None:
