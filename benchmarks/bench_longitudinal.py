@@ -255,7 +255,9 @@ def numpy_reference_run(model: TrainModel, controls, *, duration_s, start_positi
     b = np.zeros(n)
     events = sorted(controls, key=lambda e: e.time_s)
     per_out = max(1, int(round(output_interval_s / dt_s)))
-    n_steps = int(math.floor(duration_s / (per_out * dt_s) + 1e-9)) * per_out
+    # whole sample intervals, then the remaining steps to the duration (a last short sample)
+    n_full = int(math.floor(duration_s / (per_out * dt_s) + 1e-9)) * per_out
+    n_steps = n_full + int(round((duration_s - n_full * dt_s) / dt_s))
     out_t, out_v, out_f = [0.0], [v.copy()], [np.zeros(n - 1)]
     ei = 0
     for step in range(n_steps):
@@ -291,7 +293,7 @@ def numpy_reference_run(model: TrainModel, controls, *, duration_s, start_positi
                          np.where(applied < -resist, dt_s * (applied + resist) / m, 0.0))
         v = np.where(v != 0.0, moving, start)
         x = x + dt_s * v
-        if (step + 1) % per_out == 0:
+        if (step + 1) % per_out == 0 or step + 1 == n_steps:
             out_t.append((step + 1) * dt_s)
             out_v.append(v.copy())
             out_f.append(f_cpl.copy())

@@ -34,13 +34,11 @@ paper. The values depend on the machine only through round-off (chaos); the orde
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from trainsim3d.longitudinal.solver import solve
-from trainsim3d.params.scenario import load_scenario
+from trainsim3d.scenario import load_scenario, run_scenario
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "main.toml"
 CASES = (("front", 0.0), ("locomotives", 0.0), ("locomotives", 1.0), ("locomotives", 2.0),
@@ -60,16 +58,16 @@ def group_compression_maxima_kn(result, after_s: float, group_size: int = 52) ->
 
 def ensemble_group_maxima_kn(scenario, initiation: str, delay_s: float,
                              offsets_kmh=START_OFFSETS_KMH) -> np.ndarray:
-    """Group maxima for each start speed offset: array (len(offsets_kmh), groups)."""
-    brakes = replace(scenario.model.brakes, initiation=initiation, remote_delay_s=delay_s)
-    model = replace(scenario.model, brakes=brakes)
+    """Group maxima for each start speed offset: array (len(offsets_kmh), groups). Each run is
+    the scenario with the venting arrangement and the start speed overridden."""
+    start_kmh = float(scenario.raw["scenario"]["start_speed_kmh"])
     rows = []
     for offset_kmh in offsets_kmh:
-        result = solve(model, scenario.controls, duration_s=scenario.duration_s,
-                       start_position_m=scenario.start_position_m,
-                       start_speed_mps=scenario.start_speed_mps + offset_kmh / 3.6,
-                       output_interval_s=0.1)
-        rows.append(group_compression_maxima_kn(result, EMERGENCY_AT_S))
+        run = run_scenario(scenario, overrides={"brakes.initiation": initiation,
+                                                "brakes.remote_delay_s": delay_s,
+                                                "scenario.start_speed_kmh":
+                                                    start_kmh + offset_kmh})
+        rows.append(group_compression_maxima_kn(run.result, EMERGENCY_AT_S))
     return np.array(rows)
 
 

@@ -10,7 +10,7 @@ from trainsim3d.cli import main
 from trainsim3d.errors import InputError
 from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers
-from trainsim3d.params.scenario import load_scenario
+from trainsim3d.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))

@@ -19,7 +19,7 @@ from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.model import TrainModel, build_connections
 from trainsim3d.longitudinal.profile import level_straight_profile
 from trainsim3d.longitudinal.solver import solve
-from trainsim3d.params.scenario import load_scenario
+from trainsim3d.scenario import load_scenario, run_scenario
 from trainsim3d.params.vehicles import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,10 +73,8 @@ def test_seeds004_table2_ordering_and_rough_size():
 
 
 def test_seeds002_passenger_emergency_braking_distance():
-    sc = load_scenario(ROOT / "scenarios" / "passenger_emergency.toml")
-    result = solve(sc.model, sc.controls, duration_s=sc.duration_s,
-                   start_position_m=sc.start_position_m, start_speed_mps=sc.start_speed_mps,
-                   output_interval_s=0.1)
+    result = run_scenario(ROOT / "scenarios" / "passenger_emergency.toml",
+                          overrides={"scenario.output_interval_s": 0.1}).result
     assert result.speed_mps[-1, 0] == 0.0  # stopped, and held at rest (stick at standstill)
     applied = np.searchsorted(result.t_s, 2.0)
     distance = result.position_m[-1, 0] - result.position_m[applied, 0]

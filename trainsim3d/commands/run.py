@@ -1,85 +1,36 @@
-"""``trainsim3d run SCENARIO.toml -o OUTDIR``: run a scenario and write its results and report."""
+"""``trainsim3d run SCENARIO.toml -o OUTDIR [--set KEY=VALUE ...]``: run a scenario and write
+its results and report (a thin layer over :func:`trainsim3d.scenario.run_scenario`)."""
 
 from __future__ import annotations
 
 import argparse
-import json
-import platform
-import subprocess
-import time
-from pathlib import Path
-
-from trainsim3d import __version__
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (or a name in "
                         "scenarios/)")
     parser.add_argument("-o", "--output-dir", required=True, metavar="OUTDIR")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        dest="overrides",
+                        help="override a value of the scenario before validation, e.g. "
+                        "scenario.start_speed_kmh=60, consist.2.count=10, "
+                        "vehicles.c80.vehicle.mass_kg=90000 (values as TOML; repeatable)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
 
 
-def _git_revision() -> str:
-    try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, cwd=Path(__file__).resolve().parent, timeout=5)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
 def run(args: argparse.Namespace) -> int:
-    from trainsim3d.longitudinal.solver import solve
-    from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
-    from trainsim3d.params.scenario import load_scenario
+    from trainsim3d.params.overrides import parse_assignments
+    from trainsim3d.scenario import run_scenario
 
-    scenario = load_scenario(args.scenario)
-    out = Path(args.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
-    result = solve(scenario.model, scenario.controls, duration_s=scenario.duration_s,
-                   start_position_m=scenario.start_position_m,
-                   start_speed_mps=scenario.start_speed_mps, dt_s=scenario.dt_s,
-                   output_interval_s=scenario.output_interval_s,
-                   progress=not args.no_progress)
-    wall = time.perf_counter() - started
-    worst = worst_couplers(result)
-    result.write_csv(out)
-    result.save_npz(out / "longitudinal.npz")
-    write_worst_table(worst, out / "worst_couplers.csv")
-    plots = [] if args.no_plots else [str(p) for p in
-                                      _plots(result, worst, out, scenario.name)]
-    lead_end = float(result.position_m[-1, 0])
-    summary = {
-        "scenario": scenario.name, "scenario_file": str(scenario.path),
-        "source": scenario.source, "route": str(scenario.route_path),
-        "vehicles": scenario.model.n_vehicles,
-        "train_mass_t": scenario.model.total_mass_kg / 1000.0,
-        "train_length_m": scenario.model.length_m,
-        "duration_s": scenario.duration_s, "dt_s": result.dt_s, "steps": result.steps,
-        "wall_s": wall,
-        "final_lead_speed_kmh": float(result.speed_mps[-1, 0] * 3.6),
-        "lead_distance_m": lead_end - scenario.start_position_m,
-        "lead_left_route": bool(lead_end > scenario.route.end_m),
-        "worst_tension": worst["tension"].as_dict() if worst["tension"] else None,
-        "worst_compression": worst["compression"].as_dict() if worst["compression"] else None,
-        "top_couplers": worst["ranking"][:10],
-        "energy_j": result.energy_j,
-        "outputs": ["speeds.csv", "positions.csv", "couplers.csv", "worst_couplers.csv",
-                    "longitudinal.npz", "summary.json", "report.html",
-                    *[Path(p).name for p in plots]],
-        "provenance": {"trainsim3d": __version__, "git": _git_revision(),
-                       "python": platform.python_version(), "settings": result.settings,
-                       "inputs": scenario.raw},
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
-    from trainsim3d.report.run_report import write_run_report
-
-    report = write_run_report(summary, plots, out)
-    t, c = worst["tension"], worst["compression"]
-    print(f"{scenario.name}: {scenario.model.n_vehicles} vehicles, {scenario.duration_s:g} s "
-          f"simulated in {wall:.1f} s ({result.steps} steps of {result.dt_s * 1e3:.2f} ms)")
+    overrides = parse_assignments(args.overrides)
+    done = run_scenario(args.scenario, overrides=overrides, output_dir=args.output_dir,
+                        progress=not args.no_progress, plots=not args.no_plots)
+    scenario, result, summary = done.scenario, done.result, done.summary
+    print(f"{scenario.name}: {scenario.model.n_vehicles} vehicles, {summary['simulated_s']:g} s "
+          f"simulated in {done.wall_s:.1f} s ({result.steps} steps of "
+          f"{result.dt_s * 1e3:.2f} ms)")
+    t, c = done.worst["tension"], done.worst["compression"]
     if t is not None:
         print(f"  largest tension     {t.force_n / 1e3:9.1f} kN at coupler {t.coupler} "
               f"({t.front_vehicle} | {t.rear_vehicle}), t = {t.time_s:.1f} s, "
@@ -87,11 +38,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"  largest compression {c.force_n / 1e3:9.1f} kN at coupler {c.coupler} "
               f"({c.front_vehicle} | {c.rear_vehicle}), t = {c.time_s:.1f} s, "
               f"km {c.position_m / 1e3:.3f}")
-    print(f"  results in {out} (report: {report.name})")
+        print(f"  (at the {result.settings['output_interval_s']:.3g} s output samples: "
+              f"{summary['sampled_max_tension_kN']:.1f} / "
+              f"{summary['sampled_max_compression_kN']:.1f} kN; the lines above look at every "
+              "solver step)")
+    else:
+        print("  a single vehicle: no coupler forces")
+    print(f"  results in {done.output_dir} (report: report.html)")
     return 0
-
-
-def _plots(result, worst, out, title):
-    from trainsim3d.report.longitudinal_plots import plot_longitudinal
-
-    return plot_longitudinal(result, worst, out, title=title)

@@ -7,7 +7,10 @@ import math
 import numpy as np
 from numba import njit
 
-BLOCK_FRICTION_LAWS = {"constant": 0, "cast_iron": 1, "composite": 2}
+from trainsim3d.params.specs import BLOCK_FRICTION_NAMES, FILLING_CURVE_NAMES
+
+# law codes of the compiled functions, in the order of the registries of names in params.specs
+BLOCK_FRICTION_LAWS = {name: code for code, name in enumerate(BLOCK_FRICTION_NAMES)}
 
 
 @njit(cache=True, inline="always")
@@ -92,7 +95,7 @@ def slew_toward(current, target, apply_rate_per_s, release_rate_per_s, dt_s):
     return max(target, current - release_rate_per_s * dt_s)
 
 
-FILLING_CURVES = {"linear": 0, "exponential": 1}
+FILLING_CURVES = {name: code for code, name in enumerate(FILLING_CURVE_NAMES)}
 EXPONENTIAL_FILL_TIME_CONSTANTS = 3.0
 """An exponential cylinder reaches 95 % (1 - e^-3) of its target in the stated filling time."""
 

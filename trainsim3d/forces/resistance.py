@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from trainsim3d.params.resistance_coefficients import (  # noqa: F401  (re-exported)
+    CURVE_RESISTANCE_LAWS, curve_resistance_coefficient_n_m, tbt1407_to_abc)
 from trainsim3d.units import G_MPS2, KMH_PER_MPS
 
 
@@ -32,13 +34,6 @@ def tbt1407_resistance_n(speed_mps, *, mass_kg, a_n_per_kn, b_n_per_kn_kmh, c_n_
     return unit_n_per_kn * mass_kg * G_MPS2 / 1000.0
 
 
-def tbt1407_to_abc(*, mass_kg, a_n_per_kn, b_n_per_kn_kmh, c_n_per_kn_kmh2):
-    """Convert TB/T 1407 coefficients to ``R = A + B*|v| + C*v^2`` with v in m/s (N, N s/m, ...)."""
-    weight_kn = mass_kg * G_MPS2 / 1000.0
-    return (a_n_per_kn * weight_kn, b_n_per_kn_kmh * weight_kn * KMH_PER_MPS,
-            c_n_per_kn_kmh2 * weight_kn * KMH_PER_MPS ** 2)
-
-
 def grade_force_n(grade, *, mass_kg):
     """Gravity force along the track, ``-m g sin(theta)`` with ``tan(theta) = grade``.
 
@@ -60,19 +55,3 @@ def curve_resistance_chou_xia_n(curvature_per_m, *, mass_kg, wheelbase_m):
     """
     degree = 0.5 * wheelbase_m * np.abs(np.asarray(curvature_per_m, dtype=float))
     return 0.004 * degree * mass_kg
-
-
-CURVE_RESISTANCE_LAWS = ("600_over_R", "chou_xia", "none")
-
-
-def curve_resistance_coefficient_n_m(law: str, *, mass_kg: float, wheelbase_m: float) -> float:
-    """Coefficient K of a curve law written as ``R_curve = K * |curvature|`` (N m)."""
-    if law == "600_over_R":
-        return 0.6 * mass_kg * G_MPS2
-    if law == "chou_xia":
-        return 0.004 * 0.5 * wheelbase_m * mass_kg
-    if law == "none":
-        return 0.0
-    from trainsim3d.errors import unknown_name_error
-
-    raise unknown_name_error("curve resistance law", law, CURVE_RESISTANCE_LAWS)

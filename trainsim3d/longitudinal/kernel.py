@@ -29,9 +29,10 @@ import numpy as np
 from numba import njit
 
 from trainsim3d.forces.brakes import block_friction, fill_toward, slew_toward
-from trainsim3d.forces.couplers import chain_forces_n, coupler_rows_force_n
-from trainsim3d.forces.traction import (power_limited_dynamic_brake_n, power_limited_traction_n,
-                                        notch_table_effort_n)
+from trainsim3d.forces.couplers import N_STATE, coupler_rows_force_n
+from trainsim3d.forces.traction import (notch_table_effort_n, power_limited_dynamic_brake_n,
+                                        power_limited_traction_n)
+from trainsim3d.longitudinal.chain import chain_forces_n
 from trainsim3d.longitudinal.profile import profile_lookup
 from trainsim3d.units import G_MPS2
 
@@ -44,6 +45,15 @@ E_CURVE = 4
 E_GRADE = 5
 E_COUPLER = 6
 N_ENERGY = 7
+
+# rows of the per-step coupler extremes of :func:`advance`
+EX_MAX_N = 0
+EX_MAX_T = 1
+EX_MAX_POS = 2
+EX_MIN_N = 3
+EX_MIN_T = 4
+EX_MIN_POS = 5
+N_EXTREME = 6
 
 # columns of the per-call vehicle rows and profile-segment rows of :func:`advance`
 VEH_MASS = 0
@@ -126,27 +136,72 @@ def _segment_slopes(s_table, values, slope_out):
 
 
 @njit(cache=True, error_model="numpy")
-def advance(t_s, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
-            cpl_params, cpl_state, cpl_force, chain_kind, chain_set, chain_sets,
+def segment_table(prof_s, prof_g, prof_c):
+    """The profile segments as rows for centre sampling: start, end, length, gradient and
+    curvature at the start, their slopes, the values at the end (one base pointer for the
+    search and the interpolation instead of five arrays; the same values and quotients
+    :func:`~trainsim3d.longitudinal.profile.profile_lookup` forms, so the result is the same).
+    Built once per train (:func:`advance` reads it)."""
+    n_tab = prof_s.shape[0]
+    seg_tab = np.zeros((max(n_tab - 1, 1), N_SEG))
+    slope_g = np.empty(max(n_tab - 1, 0))
+    slope_c = np.empty(max(n_tab - 1, 0))
+    _segment_slopes(prof_s, prof_g, slope_g)
+    _segment_slopes(prof_s, prof_c, slope_c)
+    for j in range(n_tab - 1):
+        seg_tab[j, SEG_S0] = prof_s[j]
+        seg_tab[j, SEG_S1] = prof_s[j + 1]
+        seg_tab[j, SEG_DS] = prof_s[j + 1] - prof_s[j]
+        seg_tab[j, SEG_G0] = prof_g[j]
+        seg_tab[j, SEG_SLOPE_G] = slope_g[j]
+        seg_tab[j, SEG_G1] = prof_g[j + 1]
+        seg_tab[j, SEG_C0] = prof_c[j]
+        seg_tab[j, SEG_SLOPE_C] = slope_c[j]
+        seg_tab[j, SEG_C1] = prof_c[j + 1]
+    return seg_tab
+
+
+@njit(cache=True, error_model="numpy")
+def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
+            cpl_params, cpl_state, cpl_force, chain_kind, chain_set, chain_sets, seg, bound_ref,
             res_a, res_b, res_c, curve_k,
-            prof_s, prof_g, prof_gi, prof_c, prof_ci, hints,
+            prof_s, prof_g, prof_gi, prof_c, prof_ci, seg_tab, hints,
             is_loco, notch_frac, trac_law, trac_fmax, trac_pmax, db_fmax, db_pmax,
             tab_v, tab_f, tab_n, tab_rows, db_tab_v, db_tab_f, db_tab_n, db_tab_rows,
             adh_mu, adh_from, adh_to, adh_zone_mu,
             fault_from, fault_to, fault_t0, fault_t1,
             brake_frac, brake_delay, ev_t, ev_target, n_ev, ev_idx, apply_rate, release_rate,
-            fill_curve, brake_law, brake_fmax, brake_reg_mps, blocks, block_kmax_n, block_law, block_mu,
-            trigger_lead_m, energy, traction_out, brake_out):
+            fill_curve, brake_law, brake_fmax, brake_reg_mps, blocks, block_kmax_n, block_law,
+            block_mu, trigger_lead_m, energy, traction_out, brake_out, extremes,
+            ext_force, presc_on, presc_x, presc_v):
     """Advance the train by up to ``n_steps`` steps; return the number of steps taken.
 
     Stops early after the step in which the lead vehicle's centre reaches ``trigger_lead_m``
-    (a position-triggered control change). All arrays are modified in place.
+    (a position-triggered control change). All arrays are modified in place; ``clock[0]`` is
+    the time, advanced by ``dt_s`` per step (one addition per step, so the times do not depend
+    on how the steps are split into calls).
+
+    ``seg_tab``: the profile segments of :func:`segment_table` (built once per train);
+    ``seg`` (int, n - 1) and ``bound_ref`` (n - 1 x 2): the chain loop's table-segment hints
+    and carried lower bounds (hints only: any values give the same result).
+
+    ``ext_force`` (n): an external force on each vehicle (N, along the track), added to the
+    applied forces (an empty array: none). ``presc_on`` (n, or empty): vehicles whose motion
+    is prescribed; their speed and position at the end of the step are ``presc_v`` and
+    ``presc_x`` instead of the integrated values (the couplers see them on the next step).
 
     ``chain_kind``, ``chain_set``, ``chain_sets``: the compact connection sets of
     :func:`~trainsim3d.forces.couplers.chain_sets` (empty arrays when the train has a coupler
     model without a chain form); with them the couplers, gaps and the first half of the
     coupler work are one loop (:func:`~trainsim3d.forces.couplers.chain_forces_n`, bit-identical
     to the separate loops used otherwise).
+
+    ``extremes`` (``N_EXTREME`` x n - 1) tracks every coupler's largest tension and
+    compression over all steps, not only at output samples: rows ``EX_MAX_N``, ``EX_MAX_T``,
+    ``EX_MAX_POS`` (force, time at the end of the step, coupler point = rear end of the front
+    vehicle after the step, as an output sample would record them) and the same for the
+    minimum; a row changes only on a strictly larger (smaller) force, so the first of equal
+    peaks is kept.
     """
     n = x.shape[0]
     nc = n - 1
@@ -155,10 +210,6 @@ def advance(t_s, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
     gaps = np.empty(max(nc, 0))
     rates = np.empty(max(nc, 0))
     chain = nc > 0 and chain_kind.shape[0] == nc
-    seg = np.zeros(max(nc, 0), dtype=np.int64)  # table-segment hints of the chain loop
-    bound_ref = np.empty((max(nc, 0), 2))  # and its carried lower bounds (none yet)
-    bound_ref[:, 0] = np.inf
-    bound_ref[:, 1] = -np.inf
     # centre sampling (no length average): one segment search per vehicle serves the gradient
     # and the curvature (same breakpoints), with the segment slopes formed once per call
     centre = True
@@ -166,26 +217,9 @@ def advance(t_s, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
         if avg_half_len[i] > 0.0:
             centre = False
     n_tab = prof_s.shape[0]
-    # centre sampling: the profile segments of this call as rows (start, end, length, gradient
-    # and curvature at the start, their slopes, the values at the end), one base pointer for
-    # the search and the interpolation instead of five arrays; the same values and quotients
-    # profile_lookup forms, so the result is the same
-    seg_tab = np.zeros((max(n_tab - 1, 1), N_SEG))
-    if centre:
-        slope_g = np.empty(max(n_tab - 1, 0))
-        slope_c = np.empty(max(n_tab - 1, 0))
-        _segment_slopes(prof_s, prof_g, slope_g)
-        _segment_slopes(prof_s, prof_c, slope_c)
-        for j in range(n_tab - 1):
-            seg_tab[j, SEG_S0] = prof_s[j]
-            seg_tab[j, SEG_S1] = prof_s[j + 1]
-            seg_tab[j, SEG_DS] = prof_s[j + 1] - prof_s[j]
-            seg_tab[j, SEG_G0] = prof_g[j]
-            seg_tab[j, SEG_SLOPE_G] = slope_g[j]
-            seg_tab[j, SEG_G1] = prof_g[j + 1]
-            seg_tab[j, SEG_C0] = prof_c[j]
-            seg_tab[j, SEG_SLOPE_C] = slope_c[j]
-            seg_tab[j, SEG_C1] = prof_c[j + 1]
+    has_ext = ext_force.shape[0] == n
+    has_presc = presc_on.shape[0] == n
+    t_s = clock[0]
     # the per-vehicle constants of this call as rows (the loop reads one row per vehicle
     # through one base pointer instead of ~15 array arguments, each reloaded from the stack)
     veh = np.empty((n, N_VEH))
@@ -339,6 +373,8 @@ def advance(t_s, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
             f_curve = veh[i, VEH_CURVE_K] * curv
             resist = f_run + f_air + f_curve
             applied = f_cpl + f_trac + f_grade
+            if has_ext:
+                applied += ext_force[i]
             # dynamic brake opposes motion; it is zero at rest (faded)
             if vi > 0.0:
                 applied -= f_db
@@ -357,6 +393,8 @@ def advance(t_s, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
                     v_new = dt_s * (applied + resist) / m
                 else:
                     v_new = 0.0
+            if has_presc and presc_on[i] != 0.0:
+                v_new = presc_v[i]
             # ---- work of each force over the step's displacement ----
             dx = dt_s * v_new
             if loco:
@@ -377,6 +415,7 @@ def advance(t_s, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
             w_grade += f_grade * dx
             v[i] = v_new
             if not math.isfinite(v_new):
+                clock[0] = t_s
                 _store_work(energy, w_trac, w_db, w_air, w_run, w_curve, w_grade, w_cpl)
                 _store_rows(veh, seg_hint, centre, brake_frac, traction_out, brake_out, hints)
                 return -1 - steps
@@ -384,11 +423,24 @@ def advance(t_s, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
             # position update (the couplers of the next step see the new positions)
             if i > 0:
                 w_cpl -= 0.5 * cpl_force[i - 1] * dt_s * (v[i - 1] - v_new)
+                # extremes of coupler i - 1 (its front vehicle's position is already new)
+                f_k = cpl_force[i - 1]
+                if f_k > extremes[EX_MAX_N, i - 1]:
+                    extremes[EX_MAX_N, i - 1] = f_k
+                    extremes[EX_MAX_T, i - 1] = t_next
+                    extremes[EX_MAX_POS, i - 1] = x[i - 1] - half_len[i - 1]
+                elif f_k < extremes[EX_MIN_N, i - 1]:
+                    extremes[EX_MIN_N, i - 1] = f_k
+                    extremes[EX_MIN_T, i - 1] = t_next
+                    extremes[EX_MIN_POS, i - 1] = x[i - 1] - half_len[i - 1]
             x[i] = si + dt_s * v_new
+            if has_presc and presc_on[i] != 0.0:
+                x[i] = presc_x[i]
         t_s = t_next
         steps += 1
         if x[0] >= trigger_lead_m:
             break
+    clock[0] = t_s
     _store_work(energy, w_trac, w_db, w_air, w_run, w_curve, w_grade, w_cpl)
     _store_rows(veh, seg_hint, centre, brake_frac, traction_out, brake_out, hints)
     return steps
@@ -432,3 +484,99 @@ def _store_work(energy, w_trac, w_db, w_air, w_run, w_curve, w_grade, w_cpl):
     energy[E_CURVE] += w_curve
     energy[E_GRADE] += w_grade
     energy[E_COUPLER] += w_cpl
+
+
+# ---- the packed entry: one call with the train's constants and state in a few arrays -------
+# rows of the per-vehicle constant arrays of advance_packed (packed once per train, see
+# trainsim3d.longitudinal.state.PackedTrain)
+VF_MASS = 0
+VF_HALF_LEN = 1
+VF_AVG_HALF_LEN = 2
+VF_RES_A = 3
+VF_RES_B = 4
+VF_RES_C = 5
+VF_CURVE_K = 6
+VF_TRAC_FMAX = 7
+VF_TRAC_PMAX = 8
+VF_DB_FMAX = 9
+VF_DB_PMAX = 10
+VF_ADH_MU = 11
+VF_BLOCKS = 12
+VF_BLOCK_MU = 13
+N_VF = 14
+VI_LOCO = 0
+VI_TRAC_LAW = 1
+VI_TAB_N = 2
+VI_TAB_ROWS = 3
+VI_DB_TAB_N = 4
+VI_DB_TAB_ROWS = 5
+VI_FILL_CURVE = 6
+VI_BRAKE_LAW = 7
+VI_BLOCK_LAW = 8
+N_VI = 9
+# rows of the control arrays (changed only when a driving command applies)
+CF_NOTCH = 0
+CF_DELAY = 1
+CF_APPLY = 2
+CF_RELEASE = 3
+CF_BRAKE_FMAX = 4
+CF_BLOCK_KMAX = 5
+N_CF = 6
+
+
+@njit(cache=True, inline="always")
+def state_offsets(n):
+    """Offsets of the pieces of the float state buffer of a train of *n* vehicles: time,
+    positions, speeds, brake fractions, coupler forces, coupler state rows, energy, coupler
+    extremes, traction and air-brake outputs; the last entry is the buffer's length."""
+    nc = max(n - 1, 0)
+    o_x = 1
+    o_v = o_x + n
+    o_b = o_v + n
+    o_f = o_b + n
+    o_cs = o_f + nc
+    o_e = o_cs + nc * N_STATE
+    o_ex = o_e + N_ENERGY
+    o_tr = o_ex + N_EXTREME * nc
+    o_bo = o_tr + n
+    return o_x, o_v, o_b, o_f, o_cs, o_e, o_ex, o_tr, o_bo, o_bo + n
+
+
+@njit(cache=True, error_model="numpy")
+def advance_packed(vf, vi, tab_v, tab_f, db_tab_v, db_tab_f, adh, faults, prof, seg_tab,
+                   chain_kind, chain_set, chain_sets, cpl_params, cf, ev, n_ev,
+                   src_f, dst_f, src_i, dst_i, copy, hint_i, bound_ref, ext_force, presc,
+                   dt_s, n_steps, trigger_lead_m, brake_reg_mps):
+    """:func:`advance` on packed arrays (the batch solve and the stepping API both call it).
+
+    ``src_f``/``src_i``: the float state buffer (layout :func:`state_offsets`) and the brake
+    command cursors (n); with ``copy`` they are first copied to ``dst_f``/``dst_i`` and the
+    step is taken there (the source stays as it was), else ``dst`` is advanced in place.
+    ``hint_i`` (6 n + n - 1): search hints of the profile and of the coupler tables, and
+    ``bound_ref`` the coupler bounds, shared by every state of a train (hints only).
+    ``ext_force`` (n or empty) and ``presc`` (3 x n: on, position, speed; or 3 x 0) as in
+    :func:`advance`. Returns the number of steps taken (negative on divergence).
+    """
+    n = vf.shape[1]
+    nc = max(n - 1, 0)
+    if copy:
+        dst_f[:] = src_f
+        dst_i[:] = src_i
+    o_x, o_v, o_b, o_f, o_cs, o_e, o_ex, o_tr, o_bo, o_end = state_offsets(n)
+    cpl_state = dst_f[o_cs:o_e].reshape((nc, N_STATE))
+    extremes = dst_f[o_ex:o_tr].reshape((N_EXTREME, nc))
+    hints = hint_i[:6 * n].reshape((6, n))
+    seg = hint_i[6 * n:6 * n + nc]
+    return advance(
+        dst_f[0:1], dt_s, n_steps, dst_f[o_x:o_v], dst_f[o_v:o_b], vf[VF_MASS], vf[VF_HALF_LEN],
+        vf[VF_AVG_HALF_LEN], cpl_params, cpl_state, dst_f[o_f:o_cs], chain_kind, chain_set,
+        chain_sets, seg, bound_ref, vf[VF_RES_A], vf[VF_RES_B], vf[VF_RES_C], vf[VF_CURVE_K],
+        prof[0], prof[1], prof[2], prof[3], prof[4], seg_tab, hints,
+        vi[VI_LOCO], cf[CF_NOTCH], vi[VI_TRAC_LAW], vf[VF_TRAC_FMAX], vf[VF_TRAC_PMAX],
+        vf[VF_DB_FMAX], vf[VF_DB_PMAX], tab_v, tab_f, vi[VI_TAB_N], vi[VI_TAB_ROWS], db_tab_v,
+        db_tab_f, vi[VI_DB_TAB_N], vi[VI_DB_TAB_ROWS], vf[VF_ADH_MU], adh[0], adh[1], adh[2],
+        faults[0], faults[1], faults[2], faults[3],
+        dst_f[o_b:o_f], cf[CF_DELAY], ev[0], ev[1], n_ev, dst_i, cf[CF_APPLY], cf[CF_RELEASE],
+        vi[VI_FILL_CURVE], vi[VI_BRAKE_LAW], cf[CF_BRAKE_FMAX], brake_reg_mps, vf[VF_BLOCKS],
+        cf[CF_BLOCK_KMAX], vi[VI_BLOCK_LAW], vf[VF_BLOCK_MU], trigger_lead_m, dst_f[o_e:o_ex],
+        dst_f[o_tr:o_bo], dst_f[o_bo:o_end], extremes, ext_force, presc[0], presc[1], presc[2])

@@ -16,6 +16,9 @@ class LongitudinalResult:
     Arrays are ``(n_samples, n_vehicles)`` except ``coupler_force_n`` which is
     ``(n_samples, n_vehicles - 1)``: coupler k joins vehicles k and k+1 (0-based), tension
     positive. ``energy_j`` holds the work done on the train by each force family over the run.
+    ``extremes`` (6, n_vehicles - 1), when the solver tracked them: every coupler's largest
+    tension and compression over all solver steps, not only the samples, with their time and
+    coupler point (rows as ``EX_*`` of :mod:`trainsim3d.longitudinal.kernel`).
     """
 
     t_s: np.ndarray
@@ -33,6 +36,7 @@ class LongitudinalResult:
     steps: int
     energy_j: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
+    extremes: np.ndarray | None = None
 
     @property
     def n_vehicles(self) -> int:

@@ -21,20 +21,25 @@ peak and RMS force (to well below 1 %).
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
 from trainsim3d.errors import InputError, SolverError
 from trainsim3d.forces import couplers as cp
-from trainsim3d.forces.brakes import BLOCK_FRICTION_LAWS, FILLING_CURVES
 from trainsim3d.longitudinal import kernel
 from trainsim3d.longitudinal.controls import ControlEvent
-from trainsim3d.longitudinal.model import TABLE_MAX, TrainModel
+from trainsim3d.longitudinal.model import TrainModel
 from trainsim3d.longitudinal.result import LongitudinalResult
+from trainsim3d.longitudinal.state import (advance_state, due_placed, due_timed, initial_state,
+                                          new_hints, next_trigger_m, pack_train)
 
 MAX_STEP_S = 5e-3
 STEP_SAFETY = 0.1
 SPEED_LIMIT_MPS = 150.0
+# a run larger than this many vehicle-steps is refused up front (~1.5 days at the cost below)
+MAX_VEHICLE_STEPS = 5e12
+COST_S_PER_VEHICLE_STEP = 25e-9  # measured 13-19 ns on the benchmark; a round upper figure
 
 
 def stiffest_slope_n_per_m(row: np.ndarray) -> float:
@@ -57,235 +62,107 @@ def stiffest_slope_n_per_m(row: np.ndarray) -> float:
     return float(max(slopes))
 
 
-def stable_step_s(model: TrainModel) -> float:
-    """Step from the stiffest coupler mode (see the module docstring)."""
+def stable_step_s(model: TrainModel, *, fraction: float = STEP_SAFETY,
+                  damping_fraction: float = 0.5, max_step_s: float = MAX_STEP_S) -> float:
+    """Step from the stiffest coupler mode (see the module docstring).
+
+    ``dt = min(fraction * 2 / omega_max, damping_fraction * m_min / (2 d_max), max_step_s)``
+    with ``omega_max = 2 sqrt(k_max / m_min)``: the explicit scheme's limits of the stiffest
+    coupler mode and of the damping term, each taken with a safety fraction. The solver uses
+    ``fraction = 0.1`` (twenty steps per period); the diagnosis's fitting loops use a coarser
+    fraction and cap (``trainsim3d.validation.evaluate``).
+    """
     if model.n_vehicles < 2:
-        return MAX_STEP_S
+        return max_step_s
     masses = np.array([v.mass_kg for v in model.vehicles])
     k_max = max(stiffest_slope_n_per_m(row) for row in model.connections)
     damping = max(float(np.max(model.connections[:, cp.P_D])), 0.0)
-    if k_max <= 0:
-        return MAX_STEP_S
-    omega = 2.0 * math.sqrt(k_max / masses.min())
-    dt = STEP_SAFETY * 2.0 / omega
+    dt = max_step_s
+    if k_max > 0:
+        omega = 2.0 * math.sqrt(k_max / masses.min())
+        dt = min(dt, fraction * 2.0 / omega)
     if damping > 0:  # explicit damping term: keep 4 d dt / m well below 2
-        dt = min(dt, 0.25 * masses.min() / damping)
-    return min(dt, MAX_STEP_S)
+        dt = min(dt, damping_fraction * 0.5 * masses.min() / damping)
+    return dt
 
 
-class _Arrays:
-    """Per-vehicle arrays passed to the kernel, built once from the model."""
-
-    def __init__(self, model: TrainModel):
-        veh = model.vehicles
-        n = len(veh)
-        f = lambda values: np.ascontiguousarray(np.array(values, dtype=float))
-        self.mass = f([v.mass_kg for v in veh])
-        self.half_len = f([0.5 * v.length_m for v in veh])
-        self.avg_half_len = self.half_len.copy() if model.grade_sampling == "length_average" \
-            else np.zeros(n)
-        self.res_a = f([v.resistance_a_n for v in veh])
-        self.res_b = f([v.resistance_b_ns_per_m for v in veh])
-        self.res_c = f([v.resistance_c_ns2_per_m2 for v in veh])
-        self.curve_k = f([v.curve_resistance_k_n_m for v in veh])
-        self.is_loco = np.array([v.kind == "locomotive" for v in veh], dtype=np.bool_)
-        self.group = np.array([v.traction_group for v in veh], dtype=np.int64)
-        self.notches = f([v.traction.notches if v.traction else 1 for v in veh])
-        self.trac_law = np.array([1 if (v.traction and v.traction.law == "table") else 0
-                                  for v in veh], dtype=np.int64)
-        self.trac_fmax = f([v.traction.max_force_n if v.traction else 0 for v in veh])
-        self.trac_pmax = f([v.traction.max_power_w if v.traction else 0 for v in veh])
-        self.db_fmax = f([v.traction.max_dynamic_brake_n if v.traction else 0 for v in veh])
-        self.db_pmax = f([v.traction.max_dynamic_brake_power_w if v.traction else 0 for v in veh])
-        # notch-speed tables: (n, rows, points); one row = full-notch curve scaled by n/N,
-        # N rows = one curve per notch
-        rows_t = max([len(v.traction.table_force_n) for v in veh
-                      if v.traction and v.traction.law == "table"] + [1])
-        rows_d = max([len(v.traction.db_table_force_n) for v in veh
-                      if v.traction and v.traction.law == "table"] + [1])
-        self.tab_v = np.zeros((n, TABLE_MAX))
-        self.tab_f = np.zeros((n, rows_t, TABLE_MAX))
-        self.tab_n = np.zeros(n, dtype=np.int64)
-        self.tab_rows = np.ones(n, dtype=np.int64)
-        self.db_tab_v = np.zeros((n, TABLE_MAX))
-        self.db_tab_f = np.zeros((n, rows_d, TABLE_MAX))
-        self.db_tab_n = np.zeros(n, dtype=np.int64)
-        self.db_tab_rows = np.ones(n, dtype=np.int64)
-        for i, v in enumerate(veh):
-            if v.traction and v.traction.law == "table":
-                for sv, sf, sn, sr, speeds, forces in (
-                        (self.tab_v, self.tab_f, self.tab_n, self.tab_rows,
-                         v.traction.table_speed_mps, v.traction.table_force_n),
-                        (self.db_tab_v, self.db_tab_f, self.db_tab_n, self.db_tab_rows,
-                         v.traction.db_table_speed_mps, v.traction.db_table_force_n)):
-                    if len(speeds) > TABLE_MAX:
-                        raise InputError(f"vehicle '{v.name}': traction tables hold at most "
-                                         f"{TABLE_MAX} points, got {len(speeds)}")
-                    sv[i, :len(speeds)] = speeds
-                    for r, row in enumerate(forces):
-                        sf[i, r, :len(row)] = row
-                    sn[i] = len(speeds)
-                    sr[i] = max(len(forces), 1)
-        self.adh_mu = f([v.traction.adhesion_coefficient if v.traction else math.inf for v in veh])
-        # zones as (n, k) arrays: any number of zones per vehicle, unused columns empty
-        k_adh = max([sum(z.vehicle == i for z in model.adhesion_zones) for i in range(n)] + [1])
-        self.adh_from = np.full((n, k_adh), math.inf)
-        self.adh_to = np.full((n, k_adh), -math.inf)
-        self.adh_zone_mu = np.full((n, k_adh), math.inf)
-        used = np.zeros(n, dtype=int)
-        for zone in model.adhesion_zones:
-            c = used[zone.vehicle]
-            self.adh_from[zone.vehicle, c] = zone.from_m
-            self.adh_to[zone.vehicle, c] = zone.to_m
-            self.adh_zone_mu[zone.vehicle, c] = zone.value
-            used[zone.vehicle] += 1
-        k_fault = max([sum(z.vehicle == i for z in model.faults) for i in range(n)] + [1])
-        self.fault_from = np.full((n, k_fault), math.inf)
-        self.fault_to = np.full((n, k_fault), -math.inf)
-        self.fault_t0 = np.full((n, k_fault), math.inf)
-        self.fault_t1 = np.full((n, k_fault), -math.inf)
-        used[:] = 0
-        for zone in model.faults:
-            c = used[zone.vehicle]
-            self.fault_from[zone.vehicle, c] = zone.from_m
-            self.fault_to[zone.vehicle, c] = zone.to_m
-            self.fault_t0[zone.vehicle, c] = zone.t0_s
-            self.fault_t1[zone.vehicle, c] = zone.t1_s
-            used[zone.vehicle] += 1
-        self.brake_law = np.array([0 if v.brake.law == "fixed_force" else 1 for v in veh],
-                                  dtype=np.int64)
-        self.brake_fmax = f([v.brake.max_force_n for v in veh])
-        self.fill_curve = np.array([FILLING_CURVES[v.brake.filling_curve] for v in veh],
-                                   dtype=np.int64)
-        self.blocks = f([v.brake.blocks for v in veh])
-        self.block_kmax = f([v.brake.block_force_max_n for v in veh])
-        self.block_law = np.array([BLOCK_FRICTION_LAWS[v.brake.block_friction] for v in veh],
-                                  dtype=np.int64)
-        self.block_mu = f([v.brake.block_friction_constant for v in veh])
-        self.service_apply = f([1.0 / v.brake.fill_time_s for v in veh])
-        self.emergency_apply = f([1.0 / v.brake.emergency_fill_time_s for v in veh])
-        self.release = f([1.0 / v.brake.release_time_s for v in veh])
-        self.emergency_level = f([v.brake.emergency_level for v in veh])
-        # distance of each vehicle's centre behind the lead vehicle's centre
-        self.centre_m = np.concatenate([[0.0],
-                                        np.cumsum(self.half_len[:-1] + self.half_len[1:])])
-        # brake-pipe venting points: the lead vehicle at once, and with radio-controlled
-        # distributed power every other locomotive after the remote delay
-        self.vent_m = [0.0]
-        self.vent_delay_s = [0.0]
-        if model.brakes.initiation == "locomotives":
-            for i in np.flatnonzero(self.is_loco):
-                if i > 0:
-                    self.vent_m.append(float(self.centre_m[i]))
-                    self.vent_delay_s.append(model.brakes.remote_delay_s)
-
-    def signal_delay_s(self, speed_mps: float) -> np.ndarray:
-        """Arrival time of a brake command at each vehicle: the earliest wave from any venting
-        point, ``min_j (delay_j + |x_i - x_j| / speed)``; zero for an infinite speed (ECP)."""
-        if not math.isfinite(speed_mps):
-            return np.zeros_like(self.centre_m)
-        waves = [d + np.abs(self.centre_m - x) / speed_mps
-                 for x, d in zip(self.vent_m, self.vent_delay_s)]
-        return np.min(np.array(waves), axis=0)
+def _available_memory_bytes() -> float:
+    """Memory a run may use: MemAvailable of /proc/meminfo, else the physical memory."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return math.inf
 
 
-def _initial_positions(model: TrainModel, lead_position_m: float) -> np.ndarray:
-    arrays_half = np.array([0.5 * v.length_m for v in model.vehicles])
-    offsets = np.concatenate([[0.0], np.cumsum(arrays_half[:-1] + arrays_half[1:])])
-    return lead_position_m - offsets
+def check_run_size(*, n_vehicles: int, steps: int, samples: int) -> None:
+    """Refuse, before allocating, a run whose output would not fit in memory or whose step
+    count could not finish: the figures are in the message."""
+    per_sample = 8 * (6 * n_vehicles + max(n_vehicles - 1, 0) + 1)
+    output_bytes = float(samples) * per_sample
+    available = _available_memory_bytes()
+    if output_bytes > 0.5 * available:
+        raise InputError(f"the run's output needs about {output_bytes / 1e9:.3g} GB "
+                         f"({samples} samples of {n_vehicles} vehicles), more than half the "
+                         f"{available / 1e9:.3g} GB of memory available; choose a larger "
+                         "output interval or a shorter duration")
+    work = float(steps) * n_vehicles
+    if work > MAX_VEHICLE_STEPS:
+        hours = work * COST_S_PER_VEHICLE_STEP / 3600.0
+        raise InputError(f"the run needs {steps:.3g} steps of {n_vehicles} vehicles (about "
+                         f"{hours:.3g} h at {COST_S_PER_VEHICLE_STEP * 1e9:.0f} ns per "
+                         f"vehicle-step), beyond the limit of {MAX_VEHICLE_STEPS:.0e} "
+                         "vehicle-steps; choose a larger time step or a shorter duration")
 
 
 def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, duration_s: float,
           start_position_m: float, start_speed_mps: float, dt_s: float | None = None,
-          output_interval_s: float = 0.5, progress: bool = False) -> LongitudinalResult:
+          output_interval_s: float = 0.5, progress: bool = False,
+          route_end_m: float = math.inf) -> LongitudinalResult:
     """Simulate the train for ``duration_s`` seconds.
 
     The train starts with the lead vehicle's centre at ``start_position_m``, every vehicle at
     ``start_speed_mps`` and every coupler at the middle of its slack (unstretched). Controls
     in force at the start (time 0 or a position at or behind the lead vehicle) are applied
-    before the first step. Raises :class:`SolverError` if the solution diverges.
+    before the first step. Samples are recorded every whole number of steps nearest to
+    ``output_interval_s``, and once more at the end when the duration is not a whole number
+    of sample intervals, so the run always reaches ``duration_s`` (to within half a step).
+    Every coupler's extreme forces are tracked at every step (``result.extremes``).
+
+    Raises :class:`SolverError` if the solution diverges or the lead vehicle passes
+    ``route_end_m`` (the end of the route: beyond it the track would be made up), and
+    :class:`InputError` before any work for a run too large for the machine.
     """
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration_s!r}")
     if not math.isfinite(start_speed_mps) or start_speed_mps < 0:
         raise InputError(f"start speed must be >= 0 m/s, got {start_speed_mps!r}")
-    if not output_interval_s > 0:
+    if not (math.isfinite(output_interval_s) and output_interval_s > 0):
         raise InputError(f"output interval must be > 0 s, got {output_interval_s!r}")
     dt = stable_step_s(model) if dt_s is None else float(dt_s)
-    if not dt > 0:
+    if not (math.isfinite(dt) and dt > 0):
         raise InputError(f"time step must be > 0 s, got {dt_s!r}")
+    n = model.n_vehicles
+    total_steps = duration_s / dt
+    check_run_size(n_vehicles=n, steps=int(min(total_steps, 1e18)),
+                   samples=int(min(duration_s / max(output_interval_s, dt), 1e18)) + 2)
     # the output interval is a whole number of steps
     steps_per_output = max(1, int(round(output_interval_s / dt)))
     out_dt = steps_per_output * dt
-    a = _Arrays(model)
-    n = model.n_vehicles
-    x = _initial_positions(model, start_position_m)
-    v = np.full(n, float(start_speed_mps))
-    cpl = np.ascontiguousarray(model.connections.copy())
-    cpl_state = cp.new_state_rows(n - 1)
-    cpl_force = np.zeros(n - 1)
-    chain = cp.chain_sets(cpl)
-    if chain is None:  # a coupler model without a chain form: the general coupler loop
-        chain = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.uint64),
-                 np.zeros((0, cp.N_CHAIN)))
-    prof = model.profile
-    hints = np.zeros((6, n), dtype=np.int64)
-    notch_frac = np.zeros(n)
-    brake_frac = np.zeros(n)
-    apply_rate = a.service_apply.copy()
-    release_rate = a.release.copy()
-    brake_delay = np.zeros(n)
-    capacity = 64
-    ev_t = np.zeros(capacity)
-    ev_target = np.zeros(capacity)
-    n_ev = 0
-    ev_idx = np.full(n, -1, dtype=np.int64)
-    energy = np.zeros(kernel.N_ENERGY)
-    traction = np.zeros(n)
-    brake_force = np.zeros(n)
-    group_notch: dict[int, float] = {}
+    n_full = int(math.floor(duration_s / out_dt + 1e-9))
+    tail_steps = int(round((duration_s - n_full * out_dt) / dt))
+    n_out = n_full + 1 + (1 if tail_steps > 0 else 0)
+    packed = pack_train(model, dt_s=dt)
+    state = initial_state(packed, start_position_m=start_position_m,
+                          start_speed_mps=start_speed_mps, controls=controls)
+    hints = new_hints(packed)
 
-    timed = sorted((e for e in controls if e.time_s is not None), key=lambda e: e.time_s)
-    placed = sorted((e for e in controls if e.position_m is not None), key=lambda e: e.position_m)
-    ti = pi = 0
-
-    def apply(event: ControlEvent, t_now: float):
-        nonlocal n_ev, ev_t, ev_target, capacity
-        for group, notch in event.notches.items():
-            group_notch[group] = notch
-        for i in np.flatnonzero(a.is_loco):
-            notch = group_notch.get(int(a.group[i]), 0.0)
-            notch_frac[i] = max(-1.0, min(1.0, notch / a.notches[i]))
-        if event.brake is not None:
-            if n_ev == capacity:
-                capacity *= 2
-                ev_t = np.resize(ev_t, capacity)
-                ev_target = np.resize(ev_target, capacity)
-            target = event.brake
-            if event.emergency:
-                target = 1.0
-                apply_rate[:] = a.emergency_apply
-            else:
-                apply_rate[:] = a.service_apply
-            ev_t[n_ev] = t_now
-            ev_target[n_ev] = target
-            n_ev += 1
-            speed = model.brakes.emergency_speed_mps if event.emergency \
-                else model.brakes.service_speed_mps
-            brake_delay[:] = a.signal_delay_s(speed)
-            # emergency cylinders reach their own (higher) level: the force scale per vehicle
-            scale_em[:] = a.emergency_level if event.emergency else 1.0
-
-    scale_em = np.ones(n)
-    t = 0.0
-    while ti < len(timed) and timed[ti].time_s <= 0.0:
-        apply(timed[ti], 0.0)
-        ti += 1
-    while pi < len(placed) and placed[pi].position_m <= x[0]:
-        apply(placed[pi], 0.0)
-        pi += 1
-
-    n_out = int(math.floor(duration_s / out_dt + 1e-9)) + 1
     rec_t = np.zeros(n_out)
     rec_x = np.zeros((n_out, n))
     rec_v = np.zeros((n_out, n))
@@ -295,54 +172,50 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
     rec_bf = np.zeros((n_out, n))
 
     def record(j: int):
-        rec_t[j] = t
-        rec_x[j] = x
-        rec_v[j] = v
-        rec_f[j] = cpl_force
-        rec_tr[j] = traction
-        rec_b[j] = brake_force
-        rec_bf[j] = brake_frac
+        rec_t[j] = state.t_s
+        rec_x[j] = state.x
+        rec_v[j] = state.v
+        rec_f[j] = state.coupler_force_n
+        rec_tr[j] = state.traction_n
+        rec_b[j] = state.air_brake_n
+        rec_bf[j] = state.brake_fraction
 
-    # forces at t = 0 for the first sample
-    _step(a, model, 0.0, dt, 0, x, v, cpl, cpl_state, cpl_force, chain, hints, notch_frac,
-          brake_frac, brake_delay, ev_t, ev_target, n_ev, ev_idx, apply_rate, release_rate,
-          energy, traction, brake_force, math.inf, scale_em)
     record(0)
-    total_steps = 0
+    total = 0
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=n_out - 1, unit="sample", desc="1-D pass", leave=False, delay=2.0)
     for j in range(1, n_out):
-        remaining = steps_per_output
+        remaining = steps_per_output if j <= n_full else tail_steps
         while remaining > 0:
+            ctl = state.controls
             chunk = remaining
-            if ti < len(timed):
-                to_event = int(round((timed[ti].time_s - t) / dt))
+            if ctl.timed_next < len(ctl.timed):
+                to_event = int(round((ctl.timed[ctl.timed_next].time_s - state.t_s) / dt))
                 if to_event <= 0:
-                    apply(timed[ti], t)
-                    ti += 1
+                    state.controls = due_timed(packed, ctl, time_s=state.t_s)
                     continue
                 chunk = min(chunk, to_event)
-            trigger = placed[pi].position_m if pi < len(placed) else math.inf
-            done = _step(a, model, t, dt, chunk, x, v, cpl, cpl_state, cpl_force, chain, hints,
-                         notch_frac, brake_frac, brake_delay, ev_t, ev_target, n_ev, ev_idx,
-                         apply_rate, release_rate, energy, traction, brake_force, trigger,
-                         scale_em)
+            done = advance_state(packed, state, state, hints, n_steps=chunk,
+                                 trigger_lead_m=next_trigger_m(ctl))
             if done < 0:
-                raise SolverError(f"1-D solve diverged at t = {t - (done + 1) * dt:.3f} s "
+                raise SolverError(f"1-D solve diverged at t = {state.t_s:.3f} s "
                                   f"(non-finite speed); try a smaller time step than {dt:g} s")
-            t += done * dt
             remaining -= done
-            total_steps += done
-            while pi < len(placed) and placed[pi].position_m <= x[0]:
-                apply(placed[pi], t)
-                pi += 1
-        fastest = int(np.argmax(np.abs(v)))
-        if not np.all(np.isfinite(x)) or abs(v[fastest]) > SPEED_LIMIT_MPS:
-            raise SolverError(f"1-D solve diverged at t = {t:.3f} s: vehicle {fastest + 1} "
-                              f"speed {v[fastest]:.3g} m/s; try a smaller time step than {dt:g} s")
+            total += done
+            state.controls = due_placed(packed, state.controls, time_s=state.t_s,
+                                        lead_m=float(state.x[0]))
+        fastest = int(np.argmax(np.abs(state.v)))
+        if not np.all(np.isfinite(state.x)) or abs(state.v[fastest]) > SPEED_LIMIT_MPS:
+            raise SolverError(f"1-D solve diverged at t = {state.t_s:.3f} s: vehicle "
+                              f"{fastest + 1} speed {state.v[fastest]:.3g} m/s; try a smaller "
+                              f"time step than {dt:g} s")
+        if state.x[0] > route_end_m:
+            raise SolverError(f"the lead vehicle passed the end of the route (km "
+                              f"{route_end_m / 1e3:.3f}) at t = {state.t_s:.1f} s, before the "
+                              f"run's {duration_s:g} s: the route is shorter than the run")
         record(j)
         if bar is not None:
             bar.update(1)
@@ -354,31 +227,11 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
         t_s=rec_t, position_m=rec_x, speed_mps=rec_v, coupler_force_n=rec_f, traction_n=rec_tr,
         air_brake_n=rec_b, brake_fraction=rec_bf,
         vehicle_names=tuple(vv.name for vv in model.vehicles),
-        vehicle_kinds=tuple(vv.kind for vv in model.vehicles), masses_kg=a.mass.copy(),
-        lengths_m=2 * a.half_len, dt_s=dt, steps=total_steps,
-        energy_j={k: float(e) for k, e in zip(names, energy)},
+        vehicle_kinds=tuple(vv.kind for vv in model.vehicles),
+        masses_kg=packed.vf[kernel.VF_MASS].copy(), lengths_m=2 * packed.vf[kernel.VF_HALF_LEN],
+        dt_s=dt, steps=total, energy_j={k: float(e) for k, e in zip(names, state.energy)},
         settings={"dt_s": dt, "output_interval_s": out_dt, "duration_s": duration_s,
-                  "start_position_m": start_position_m, "start_speed_mps": start_speed_mps,
-                  "grade_sampling": model.grade_sampling, "brake_system": model.brakes.system})
-
-
-def _step(a, model, t, dt, n_steps, x, v, cpl, cpl_state, cpl_force, chain, hints, notch_frac,
-          brake_frac, brake_delay, ev_t, ev_target, n_ev, ev_idx, apply_rate, release_rate,
-          energy, traction, brake_force, trigger, scale_em):
-    prof = model.profile
-    brake_fmax = a.brake_fmax * scale_em
-    block_kmax = a.block_kmax * scale_em
-    return kernel.advance(
-        t, dt, n_steps, x, v, a.mass, a.half_len, a.avg_half_len, cpl, cpl_state, cpl_force,
-        chain[0], chain[1], chain[2],
-        a.res_a, a.res_b, a.res_c, a.curve_k,
-        prof.s_m, prof.sin_grade, prof.sin_grade_integral, prof.abs_curvature_per_m,
-        prof.curvature_integral, hints,
-        a.is_loco, notch_frac, a.trac_law, a.trac_fmax, a.trac_pmax, a.db_fmax, a.db_pmax,
-        a.tab_v, a.tab_f, a.tab_n, a.tab_rows, a.db_tab_v, a.db_tab_f, a.db_tab_n,
-        a.db_tab_rows,
-        a.adh_mu, a.adh_from, a.adh_to, a.adh_zone_mu,
-        a.fault_from, a.fault_to, a.fault_t0, a.fault_t1,
-        brake_frac, brake_delay, ev_t, ev_target, n_ev, ev_idx, apply_rate, release_rate,
-        a.fill_curve, a.brake_law, brake_fmax, model.brakes.speed_regularisation_mps, a.blocks, block_kmax,
-        a.block_law, a.block_mu, trigger, energy, traction, brake_force)
+                  "simulated_s": float(rec_t[-1]), "start_position_m": start_position_m,
+                  "start_speed_mps": start_speed_mps, "grade_sampling": model.grade_sampling,
+                  "brake_system": model.brakes.system},
+        extremes=state.extremes.copy())

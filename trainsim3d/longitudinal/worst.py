@@ -7,6 +7,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from trainsim3d.longitudinal.kernel import (EX_MAX_N, EX_MAX_POS, EX_MAX_T, EX_MIN_N, EX_MIN_POS,
+                                            EX_MIN_T)
 from trainsim3d.longitudinal.result import LongitudinalResult
 
 
@@ -34,13 +36,27 @@ def _coupler_position_m(result: LongitudinalResult, sample: int, k: int) -> floa
 
 def coupler_extremes(result: LongitudinalResult) -> tuple[list[CouplerExtreme],
                                                           list[CouplerExtreme]]:
-    """Largest tension and largest compression of every coupler (two lists, coupler order)."""
+    """Largest tension and largest compression of every coupler (two lists, coupler order).
+
+    From the extremes the solver tracked at every step when the result has them (a peak
+    between two output samples counts), else from the output samples.
+    """
     forces = result.coupler_force_n
     tension, compression = [], []
+    ex = result.extremes
     for k in range(forces.shape[1]):
+        names = (result.vehicle_names[k], result.vehicle_names[k + 1])
+        if ex is not None:
+            tension.append(CouplerExtreme(k + 1, "tension", float(max(ex[EX_MAX_N, k], 0.0)),
+                                          float(ex[EX_MAX_T, k]), float(ex[EX_MAX_POS, k]),
+                                          *names))
+            compression.append(CouplerExtreme(k + 1, "compression",
+                                              float(min(ex[EX_MIN_N, k], 0.0)),
+                                              float(ex[EX_MIN_T, k]), float(ex[EX_MIN_POS, k]),
+                                              *names))
+            continue
         i_t = int(np.argmax(forces[:, k]))
         i_c = int(np.argmin(forces[:, k]))
-        names = (result.vehicle_names[k], result.vehicle_names[k + 1])
         tension.append(CouplerExtreme(k + 1, "tension", float(max(forces[i_t, k], 0.0)),
                                       float(result.t_s[i_t]), _coupler_position_m(result, i_t, k),
                                       *names))
@@ -52,9 +68,14 @@ def coupler_extremes(result: LongitudinalResult) -> tuple[list[CouplerExtreme],
 
 def worst_couplers(result: LongitudinalResult) -> dict:
     """The coupler with the largest tension, the one with the largest compression, and the
-    ranking of all couplers by their largest absolute force (1-based coupler numbers)."""
+    ranking of all couplers by their largest absolute force (1-based coupler numbers).
+
+    A train of one vehicle has no coupler: ``tension`` and ``compression`` are ``None`` and
+    the lists are empty.
+    """
     if result.coupler_force_n.shape[1] == 0:
-        return {"tension": None, "compression": None, "ranking": []}
+        return {"tension": None, "compression": None, "ranking": [], "all_tension": [],
+                "all_compression": []}
     tension, compression = coupler_extremes(result)
     worst_t = max(tension, key=lambda e: e.force_n)
     worst_c = min(compression, key=lambda e: e.force_n)

@@ -1,4 +1,4 @@
-"""Vehicle parameter files (``vehicles/*.toml``) -> :class:`~trainsim3d.longitudinal.model.VehicleSpec`.
+"""Vehicle parameter files (``vehicles/*.toml``) -> :class:`~trainsim3d.params.specs.VehicleSpec`.
 
 File layout (every number in the unit its key names, or a string with a unit)::
 
@@ -22,16 +22,21 @@ draft gears and the knuckle slack), as the sources give it. Later issues add 3-D
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from trainsim3d.errors import InputError, closest_name
-from trainsim3d.forces import couplers as cp
-from trainsim3d.forces.resistance import CURVE_RESISTANCE_LAWS, curve_resistance_coefficient_n_m
-from trainsim3d.forces.resistance import tbt1407_to_abc
-from trainsim3d.longitudinal.model import BrakeSpec, TractionSpec, VehicleSpec
+from trainsim3d.params import coupler_layout as cp
+from trainsim3d.params.overrides import apply_overrides
+from trainsim3d.params.resistance_coefficients import (CURVE_RESISTANCE_LAWS,
+                                                       curve_resistance_coefficient_n_m,
+                                                       tbt1407_to_abc)
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.specs import (BLOCK_FRICTION_NAMES, BRAKE_LAWS, FILLING_CURVE_NAMES,
+                                     TRACTION_LAWS, VEHICLE_KINDS, BrakeSpec, TractionSpec,
+                                     VehicleSpec)
 
 LONGITUDINAL_SECTIONS = ("meta", "vehicle", "resistance", "coupler", "brake", "traction")
 THREE_D_SECTIONS = ("body", "bogie", "side_frame", "bolster", "wheelset", "suspension",
@@ -40,7 +45,7 @@ THREE_D_SECTIONS = ("body", "bogie", "side_frame", "bolster", "wheelset", "suspe
 META = (Field("name", "str"), Field("source", "str"), Field("citation", "str", required=False,
                                                                  default=""),
         Field("notes", "str", required=False, default=""))
-VEHICLE = (Field("kind", "str", choices=("locomotive", "wagon", "coach")),
+VEHICLE = (Field("kind", "str", choices=VEHICLE_KINDS),
            Field("mass_kg", min=500.0, max=500000.0, dimension="mass", unit="kg"),
            Field("length_m", min=2.0, max=80.0, dimension="length", unit="m"),
            Field("wheelbase_m", required=False, default=0.0, min=0.0, max=60.0,
@@ -95,14 +100,14 @@ COUPLER_FIELDS = {
         Field("unloading_deflection_m", "list", min=0.0, max=1.0),
         Field("unloading_force_n", "list", min=0.0, max=1e7)),
 }
-BRAKE = (Field("law", "str", choices=("fixed_force", "blocks")),
+BRAKE = (Field("law", "str", choices=BRAKE_LAWS),
          Field("max_force_n", required=False, default=0.0, min=0.0, max=1e6, dimension="force",
                unit="N"),
          Field("blocks", "int", required=False, default=0, min=0, max=64),
          Field("block_force_max_n", required=False, default=0.0, min=0.0, max=2e5,
                dimension="force", unit="N"),
          Field("block_friction", "str", required=False, default="constant",
-               choices=("constant", "cast_iron", "composite")),
+               choices=BLOCK_FRICTION_NAMES),
          Field("block_friction_constant", required=False, default=0.3, min=0.0, max=1.0),
          Field("fill_time_s", min=0.1, max=600.0, dimension="time", unit="s"),
          Field("emergency_fill_time_s", required=False, default=None, min=0.1, max=600.0,
@@ -110,9 +115,9 @@ BRAKE = (Field("law", "str", choices=("fixed_force", "blocks")),
          Field("release_time_s", min=0.1, max=1200.0, dimension="time", unit="s"),
          Field("emergency_level", required=False, default=1.0, min=0.5, max=2.0),
          Field("filling_curve", "str", required=False, default="linear",
-               choices=("linear", "exponential")))
+               choices=FILLING_CURVE_NAMES))
 TRACTION = (Field("notches", "int", min=1, max=100),
-            Field("law", "str", choices=("power_limited", "table")),
+            Field("law", "str", choices=TRACTION_LAWS),
             Field("max_force_n", required=False, default=0.0, min=0.0, max=3e6,
                   dimension="force", unit="N"),
             Field("max_power_w", required=False, default=0.0, min=0.0, max=5e7,
@@ -232,10 +237,15 @@ def _effort_table(value, points: int, notches: int, *, where: str) -> tuple:
     return tuple(out)
 
 
-def load_vehicle(name_or_path: str | Path) -> VehicleSpec:
-    """Read, check and convert a vehicle file (see the module docstring for its layout)."""
+def load_vehicle(name_or_path: str | Path, *,
+                 overrides: Mapping[str, object] | None = None) -> VehicleSpec:
+    """Read, check and convert a vehicle file (see the module docstring for its layout).
+
+    *overrides* maps dotted keys of the file (``vehicle.mass_kg``, ``brake.fill_time_s``) to
+    values set before validation (:mod:`trainsim3d.params.overrides`).
+    """
     path = find_vehicle_file(name_or_path)
-    raw = read_toml(path)
+    raw = apply_overrides(read_toml(path), overrides, where=str(path))
     for section in raw:
         if section not in LONGITUDINAL_SECTIONS + THREE_D_SECTIONS:
             valid = LONGITUDINAL_SECTIONS + THREE_D_SECTIONS

@@ -61,11 +61,13 @@ start position and heading also valid. ``load_route("...csv")`` imports a table 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from trainsim3d.errors import InputError, closest_name
+from trainsim3d.params.overrides import apply_overrides
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
 from trainsim3d.track.alignment import (ELEMENT_TYPES, Alignment, ElementSpec, VerticalPoint,
                                         build_alignment)
@@ -244,11 +246,15 @@ def resolve_route_path(path: str | Path) -> Path:
     return path
 
 
-def load_route(path: str | Path) -> Alignment:
+def load_route(path: str | Path, *, overrides: Mapping[str, object] | None = None
+               ) -> Alignment:
     """Load a route ``.toml`` file (format in this module's docstring) or a GIS ``.csv`` table.
 
     A bare name such as ``"curve_r400_h100_l80"`` is looked up in ``track/``. Every error is an
     :class:`~trainsim3d.errors.InputError` naming the file and the element, point or key.
+    *overrides* maps dotted keys of a ``.toml`` route file (``route.start_m``,
+    ``elements.2.radius_m``) to values set before validation
+    (:mod:`trainsim3d.params.overrides`).
     """
     path = resolve_route_path(path)
     if not path.is_file():
@@ -256,10 +262,13 @@ def load_route(path: str | Path) -> Alignment:
         raise InputError(f"{path}: route file not found; give a path or one of the names in "
                          f"track/{closest_name(str(path), names)}: {', '.join(names)}")
     if path.suffix.lower() == ".csv":
+        if overrides:
+            raise InputError(f"{path}: a GIS feature table has no keys to override "
+                             f"({', '.join(overrides)}); override a .toml route instead")
         return alignment_from_gis(read_gis_features(path))
     if path.suffix.lower() != ".toml":
         raise InputError(f"{path}: a route is a .toml route file or a .csv GIS feature table")
-    data = read_toml(path)
+    data = apply_overrides(read_toml(path), overrides, where=str(path))
     where = str(path)
     known = ("meta", "route", "elements", "vertical", "gis")
     for key in data:

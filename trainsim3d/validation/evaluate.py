@@ -15,12 +15,9 @@ residuals have a floor no parameter removes; the jitter level per block does con
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from trainsim3d.forces import couplers as cp
-from trainsim3d.longitudinal.solver import stiffest_slope_n_per_m
+from trainsim3d.longitudinal.solver import stable_step_s
 from trainsim3d.validation.compare import (JITTER_WINDOW_S, Residuals, jitter_level_shift,
                                            jitter_mismatch, jitter_power, normalised_mse,
                                            residuals)
@@ -39,17 +36,7 @@ SIGMA_FLOOR = {"speed_kmh": 0.02, "coupler_A_kN": 0.5}  # never trust a record b
 def fitting_step_s(run: MeasuredRun, extensions=()) -> float:
     """A coarse but stable step for the fitting loops (a few times the reporting step)."""
     model, _ = build_replay_model(run, extensions)
-    masses = np.array([v.mass_kg for v in model.vehicles])
-    if model.n_vehicles < 2:
-        return FIT_STEP_CAP_S
-    k_max = max(stiffest_slope_n_per_m(row) for row in model.connections)
-    d_max = max(float(np.max(model.connections[:, cp.P_D])), 0.0)
-    dt = FIT_STEP_CAP_S
-    if k_max > 0:
-        dt = min(dt, FIT_STEP_FRACTION * 2.0 / (2.0 * math.sqrt(k_max / masses.min())))
-    if d_max > 0:
-        dt = min(dt, FIT_STEP_FRACTION * 0.5 * masses.min() / d_max)
-    return float(dt)
+    return float(stable_step_s(model, fraction=FIT_STEP_FRACTION, max_step_s=FIT_STEP_CAP_S))
 
 
 def _key(extensions) -> tuple:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from trainsim3d.forces import couplers as cp
+from trainsim3d.longitudinal import chain as ch  # the chain form of the laws (1-D bookkeeping)
 from trainsim3d.longitudinal.model import linear_slack_row
 
 K = 40e6
@@ -378,7 +379,7 @@ def test_chain_forces_are_bit_identical_to_the_row_law():
     # of chain_forces_n equal gap/rate arrays + coupler_rows_force_n + the work loop, bit for bit
     params = _chain_rows()
     nc = params.shape[0]
-    kind, set_index, sets = cp.chain_sets(params)
+    kind, set_index, sets = ch.chain_sets(params)
     assert sets.shape[0] == nc - 1
     half_len = np.linspace(6.0, 11.0, nc + 1)
     rng = np.random.default_rng(3)
@@ -405,7 +406,7 @@ def test_chain_forces_are_bit_identical_to_the_row_law():
             gaps = 0.005 + X0 * (0.5 + 0.45 * math.sin(step / 50.0)) + rng.normal(0.0, 1e-5, nc)
         x = np.concatenate([[0.0], -np.cumsum(gaps + half_len[:-1] + half_len[1:])])
         v = np.concatenate([[1.0], 1.0 - np.cumsum(rates)])
-        w_chain = cp.chain_forces_n(x, v, half_len, kind, set_index, sets, s_chain, seg,
+        w_chain = ch.chain_forces_n(x, v, half_len, kind, set_index, sets, s_chain, seg,
                                     bound_ref, f_chain, dt, w_chain)
         g = x[:-1] - x[1:] - (half_len[:-1] + half_len[1:])
         cp.coupler_rows_force_n(params, s_rows, 0, g, v[:-1] - v[1:], f_rows)
@@ -418,9 +419,9 @@ def test_chain_forces_are_bit_identical_to_the_row_law():
 
 
 def test_chain_sets_only_for_models_with_a_chain_form():
-    assert cp.chain_sets(np.array([elastomer_row()])) is None
-    assert cp.chain_sets(np.array([ge_row()])) is None
-    assert cp.chain_sets(np.zeros((0, cp.N_PARAMS))) is None
+    assert ch.chain_sets(np.array([elastomer_row()])) is None
+    assert ch.chain_sets(np.array([ge_row()])) is None
+    assert ch.chain_sets(np.zeros((0, cp.N_PARAMS))) is None
 
 
 def test_chain_carried_bound_stays_below_the_loading_force():
@@ -431,15 +432,15 @@ def test_chain_carried_bound_stays_below_the_loading_force():
     for tau in (2000.0, 30000.0):
         row = mt2_row()
         row[cp.P_TAU] = tau
-        kind, set_index, sets = cp.chain_sets(row[None, :])
+        kind, set_index, sets = ch.chain_sets(row[None, :])
         c = sets[0]
-        assert c[cp.C_BOUND_CACHE] == 1.0
+        assert c[ch.C_BOUND_CACHE] == 1.0
         p = row[None, :]
 
         def lower(x):  # the chain loop's evaluation (ramp bound + table)
-            ramp = c[cp.C_F0]
-            if x < c[cp.C_RAMP_X]:
-                ramp = max(c[cp.C_RAMP_SCALE] * cp._ramp_g_lower(c[cp.C_TAU] * x), 0.0)
+            ramp = c[ch.C_F0]
+            if x < c[ch.C_RAMP_X]:
+                ramp = max(c[ch.C_RAMP_SCALE] * cp._ramp_g_lower(c[ch.C_TAU] * x), 0.0)
             return ramp + cp.table_value(p, 0, cp.P_NLOAD, cp.P_LOAD_X, cp.P_LOAD_F, x)
 
         def exact(x):
@@ -452,6 +453,6 @@ def test_chain_carried_bound_stays_below_the_loading_force():
         for x_ref in xs[::3]:
             ref = lower(x_ref) * cp.BOUND_MARGIN
             assert ref <= exact(x_ref)
-            slope = np.where(xs >= c[cp.C_RAMP_X], c[cp.C_SLOPE_T], c[cp.C_SLOPE_TR])
+            slope = np.where(xs >= c[ch.C_RAMP_X], c[ch.C_SLOPE_T], c[ch.C_SLOPE_TR])
             carried = np.where(xs < x_ref, ref - slope * (x_ref - xs), ref)
             assert np.all(carried <= ex), x_ref

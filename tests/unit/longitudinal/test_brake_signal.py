@@ -8,7 +8,7 @@ import pytest
 
 from trainsim3d.longitudinal.model import BrakeSystem, TrainModel, build_connections
 from trainsim3d.longitudinal.profile import level_straight_profile
-from trainsim3d.longitudinal.solver import _Arrays
+from trainsim3d.longitudinal.state import pack_train
 from trainsim3d.params.vehicles import load_vehicle
 
 
@@ -20,7 +20,7 @@ def _model(brakes):
 
 
 def test_front_initiated_wave_reaches_each_vehicle_at_distance_over_speed():
-    arrays = _Arrays(_model(BrakeSystem(system="pneumatic", emergency_speed_mps=280.0)))
+    arrays = pack_train(_model(BrakeSystem(system="pneumatic", emergency_speed_mps=280.0)), dt_s=1e-3)
     # centre of vehicle i is half lengths away: loco 38.228 m, wagons 12.0 m
     expected_3 = (38.228 / 2 + 12.0 + 12.0 + 12.0 / 2) / 280.0
     delays = arrays.signal_delay_s(280.0)
@@ -32,7 +32,7 @@ def test_front_initiated_wave_reaches_each_vehicle_at_distance_over_speed():
 def test_radio_distributed_power_vents_at_the_remote_locomotive_after_its_delay():
     brakes = BrakeSystem(system="pneumatic", emergency_speed_mps=280.0,
                          initiation="locomotives", remote_delay_s=0.5)
-    arrays = _Arrays(_model(brakes))
+    arrays = pack_train(_model(brakes), dt_s=1e-3)
     delays = arrays.signal_delay_s(280.0)
     remote = 11
     assert delays[remote] == pytest.approx(0.5)  # the front wave would need 0.57 s
@@ -40,4 +40,4 @@ def test_radio_distributed_power_vents_at_the_remote_locomotive_after_its_delay(
     behind = arrays.centre_m[remote + 1] - arrays.centre_m[remote]
     assert delays[remote + 1] == pytest.approx(0.5 + behind / 280.0)
     # ECP: simultaneous
-    assert np.all(_Arrays(_model(BrakeSystem())).signal_delay_s(math.inf) == 0.0)
+    assert np.all(pack_train(_model(BrakeSystem()), dt_s=1e-3).signal_delay_s(math.inf) == 0.0)
