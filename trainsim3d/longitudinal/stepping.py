@@ -1,0 +1,137 @@
+"""Stepping API of the 1-D train: one step at a time, with external forces or prescribed motion.
+
+For co-simulation (the mixed 1-D/3-D model calls it from Exudyn's pre-step hook): the train's
+constants are packed once (:func:`~trainsim3d.longitudinal.state.pack_train`), and a
+:class:`TrainStepper` advances a :class:`~trainsim3d.longitudinal.state.TrainState` by one
+step of the packed step ``dt_s`` with the same kernel call as the batch solve
+(:func:`trainsim3d.longitudinal.kernel.advance_packed`), so stepping gives the batch solve's
+numbers bit for bit.
+
+Idempotent-safe by an explicit commit: :meth:`TrainStepper.step` computes the next state from
+the *committed* one into a pending state and returns the pending coupler forces; calling it
+again (say, with the 3-D model's corrected forces) recomputes from the same committed state;
+:meth:`TrainStepper.commit` makes the pending state the committed one. The driving schedule
+(timed and kilometre-point commands) is applied before each step as the batch solve applies
+it. Each step may carry
+
+- ``external_force_n`` (n): forces on the vehicles along the track (N), e.g. the force of a
+  3-D coupler on the 1-D vehicle beside the window; :func:`coupler_load_n` spreads a force at
+  coupler k onto its two vehicles (tension pulls the front one back and the rear one on);
+- ``prescribed`` (``{vehicle index: (position_m, speed_mps)}``): vehicles whose position and
+  speed at the end of the step are given (the 3-D vehicles of the window), the couplers to
+  them then act on their 1-D neighbours. The work account does not cover the motion of
+  prescribed vehicles.
+
+The forces returned by a step are those the kernel formed from the positions at the start of
+the step (as a batch sample at the end of that step records them).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from trainsim3d.errors import InputError, SolverError
+from trainsim3d.longitudinal.state import (NO_EXTERNAL_FORCE, NO_PRESCRIBED_MOTION, PackedTrain,
+                                          TrainState, advance_state, due_placed, due_timed,
+                                          initial_state, new_hints, next_trigger_m, pack_train)
+from trainsim3d.longitudinal.model import TrainModel
+from trainsim3d.longitudinal.solver import stable_step_s
+
+
+def coupler_load_n(n_vehicles: int, coupler: int, force_n: float, *,
+                   out: np.ndarray | None = None) -> np.ndarray:
+    """External vehicle forces of a force *force_n* (tension positive) acting at coupler
+    *coupler* (0-based: between vehicles k and k + 1): ``-F`` on vehicle k, ``+F`` on k + 1,
+    added to *out* (a new zero array when None)."""
+    if not 0 <= coupler < n_vehicles - 1:
+        raise InputError(f"coupler {coupler} does not exist: a train of {n_vehicles} vehicles has "
+                         f"couplers 0..{n_vehicles - 2}")
+    out = np.zeros(n_vehicles) if out is None else out
+    out[coupler] -= force_n
+    out[coupler + 1] += force_n
+    return out
+
+
+class TrainStepper:
+    """Advance a 1-D train one step at a time (see the module docstring).
+
+    ``TrainStepper(model, controls, start_position_m=..., start_speed_mps=..., dt_s=None)``;
+    :attr:`state` is the committed :class:`~trainsim3d.longitudinal.state.TrainState`,
+    :attr:`pending` the last computed one (``None`` after a commit).
+    """
+
+    def __init__(self, model: TrainModel, controls=(), *, start_position_m: float,
+                 start_speed_mps: float, dt_s: float | None = None):
+        dt = stable_step_s(model) if dt_s is None else float(dt_s)
+        if not (math.isfinite(dt) and dt > 0):
+            raise InputError(f"time step must be > 0 s, got {dt_s!r}")
+        self.packed: PackedTrain = pack_train(model, dt_s=dt)
+        self.state: TrainState = initial_state(self.packed, start_position_m=start_position_m,
+                                               start_speed_mps=start_speed_mps,
+                                               controls=controls)
+        self._hints = new_hints(self.packed)
+        self._scratch = self.state.copy()
+        self.pending: TrainState | None = None
+        self._prescribed = np.zeros((3, self.packed.n_vehicles))
+        self.steps = 0
+
+    @property
+    def dt_s(self) -> float:
+        return self.packed.dt_s
+
+    @property
+    def n_vehicles(self) -> int:
+        return self.packed.n_vehicles
+
+    def _prescription(self, prescribed) -> np.ndarray:
+        if not prescribed:
+            return NO_PRESCRIBED_MOTION
+        p = self._prescribed
+        p[0] = 0.0
+        for vehicle, (position_m, speed_mps) in prescribed.items():
+            if not 0 <= vehicle < self.n_vehicles:
+                raise InputError(f"prescribed vehicle {vehicle} does not exist (0.."
+                                 f"{self.n_vehicles - 1})")
+            p[0, vehicle] = 1.0
+            p[1, vehicle] = position_m
+            p[2, vehicle] = speed_mps
+        return p
+
+    def step(self, *, external_force_n: np.ndarray | None = None,
+             prescribed: dict | None = None) -> np.ndarray:
+        """Compute the state one step after the committed one; return its coupler forces
+        (N, tension positive; a view valid until the next call). The committed state does
+        not change until :meth:`commit`."""
+        committed = self.state
+        ctl = due_placed(self.packed, committed.controls, time_s=committed.t_s,
+                         lead_m=float(committed.x[0]))
+        ctl = due_timed(self.packed, ctl, time_s=committed.t_s)
+        if ctl is not committed.controls:  # a command applies: the committed state keeps its
+            committed = TrainState(committed.buffer, committed.cursors, ctl)  # own controls
+        pending = self._scratch
+        force = NO_EXTERNAL_FORCE
+        if external_force_n is not None:
+            force = np.ascontiguousarray(external_force_n, dtype=float)
+            if force.shape != (self.n_vehicles,):
+                raise InputError(f"external_force_n: expected {self.n_vehicles} forces (one per "
+                                 f"vehicle), got shape {force.shape}")
+        done = advance_state(self.packed, committed, pending, self._hints, n_steps=1,
+                             trigger_lead_m=next_trigger_m(ctl), external_force_n=force,
+                             prescribed=self._prescription(prescribed))
+        if done < 0:
+            raise SolverError(f"1-D step diverged at t = {committed.t_s:.3f} s (non-finite "
+                              f"speed); try a smaller time step than {self.dt_s:g} s")
+        self.pending = pending
+        return pending.coupler_force_n
+
+    def commit(self) -> TrainState:
+        """Make the last computed step the committed state (and return it); the old committed
+        buffers become the scratch of the next step."""
+        if self.pending is None:
+            raise InputError("commit without a step: call step() first")
+        self.state, self._scratch = self.pending, self.state
+        self.pending = None
+        self.steps += 1
+        return self.state
