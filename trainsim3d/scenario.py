@@ -20,8 +20,9 @@ Layout of a scenario file::
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
     [[consist]]  vehicle (name in vehicles/ or path), count, traction_group
-    [[driving]]  at_s or at_km; notch (every group) or notches = [g1, g2, ...] (whole
-                 notches within each locomotive's range, at most one per traction group);
+    [[driving]]  at_s or at_km; notch (every group) or notches = [g1, g2, ...] (within each
+                 locomotive's range, whole unless its handle is continuous, at most one
+                 value per traction group);
                  air_brake = "release" | "service" | "emergency" | a fraction 0..1;
                  brake_pipe_reduction_kpa (service level from the reduction); two entries
                  at the same time or kilometre point may not set the same item differently
@@ -273,12 +274,14 @@ def _notches(d: dict, w: str, vehicles: list) -> dict:
                              f"{len(groups)} traction group(s) {groups}")
         notches = {g: value for g, value in zip(groups, d["notches"])}
     for group, notch in notches.items():
-        if notch != int(notch):
-            raise InputError(f"{w}: notch {notch:g} is not a whole notch; a notch controller "
-                             "has whole positions (negative: dynamic brake)")
         for v in vehicles:
-            if v.kind == "locomotive" and v.traction_group == group \
-                    and abs(notch) > v.traction.notches:
+            if v.kind != "locomotive" or v.traction_group != group:
+                continue
+            if notch != int(notch) and not v.traction.continuous_notch:
+                raise InputError(f"{w}: notch {notch:g} of traction group {group} is not a "
+                                 f"whole notch; locomotive {v.name} has a notch controller "
+                                 f"(whole notches -{v.traction.notches}..{v.traction.notches})")
+            if abs(notch) > v.traction.notches:
                 raise InputError(f"{w}: notch {notch:g} of traction group {group} is beyond "
                                  f"locomotive {v.name}'s {v.traction.notches} notches "
                                  f"(valid -{v.traction.notches}..{v.traction.notches})")
@@ -534,6 +537,15 @@ def _write_results(run_dir: Path, scenario: Scenario, result: LongitudinalResult
     return summary, pngs
 
 
+def _scenario_of(scenario_or_path, overrides) -> Scenario:
+    if isinstance(scenario_or_path, Scenario):
+        if not overrides:
+            return scenario_or_path
+        return load_scenario(scenario_or_path.path,
+                             overrides={**scenario_or_path.overrides, **dict(overrides)})
+    return load_scenario(scenario_or_path, overrides=overrides)
+
+
 def run_scenario(scenario_or_path: Scenario | str | Path, *,
                  overrides: Mapping[str, object] | None = None,
                  output_dir: str | Path | None = None, progress: bool = False,
@@ -546,13 +558,12 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
     previous run's folder as it was (and the error says so). With a :class:`Scenario` and
     *overrides*, the scenario is read again from its file with both sets of overrides.
     """
-    if isinstance(scenario_or_path, Scenario):
-        scenario = scenario_or_path
-        if overrides:
-            scenario = load_scenario(scenario.path, overrides={**scenario.overrides,
-                                                               **dict(overrides)})
-    else:
-        scenario = load_scenario(scenario_or_path, overrides=overrides)
+    try:
+        scenario = _scenario_of(scenario_or_path, overrides)
+    except TrainsimError as exc:
+        if output_dir is not None and Path(output_dir).is_dir():
+            raise type(exc)(f"{exc}; {output_dir} still holds the previous run") from None
+        raise
     temporary = prepare_output_dir(output_dir) if output_dir is not None else None
     try:
         started = time.perf_counter()
@@ -570,16 +581,18 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
         summary, pngs = _write_results(temporary, scenario, result, worst, wall_s=wall,
                                        plots=plots)
         out = publish_output_dir(temporary, output_dir)
-    except (TrainsimError, OSError) as exc:
-        if temporary is not None:
-            shutil.rmtree(temporary, ignore_errors=True)
-            previous = Path(output_dir)
-            note = (f"; {previous} still holds the previous run" if previous.is_dir()
-                    else f"; nothing was written to {previous}")
-            message = str(exc) if isinstance(exc, TrainsimError) else \
-                f"{previous}: writing the results failed: {exc.strerror or exc}"
-            raise (type(exc) if isinstance(exc, TrainsimError) else InputError)(
-                message + note) from None
+    except BaseException as exc:
+        if temporary is None:
+            raise
+        shutil.rmtree(temporary, ignore_errors=True)
+        previous = Path(output_dir)
+        note = (f"; {previous} still holds the previous run" if previous.is_dir()
+                else f"; nothing was written to {previous}")
+        if isinstance(exc, TrainsimError):
+            raise type(exc)(f"{exc}{note}") from None
+        if isinstance(exc, OSError):
+            raise InputError(f"{previous}: writing the results failed: "
+                             f"{exc.strerror or exc}{note}") from None
         raise
     return ScenarioRun(scenario=scenario, result=result, summary=summary, worst=worst,
                        output_dir=out, plots=tuple(str(out / Path(p).name) for p in pngs),

@@ -1,6 +1,7 @@
 """The compiled inner loop of the 1-D train: forces along the train and one time step.
 
-Integration scheme (documented step choice, see :func:`trainsim3d.longitudinal.solver.stable_step_s`):
+Integration scheme (documented step choice, see
+:func:`trainsim3d.longitudinal.solver.stable_step_s`):
 semi-implicit (symplectic) Euler with a fixed step, ``v+ = v + dt F(x, v)/m``, ``x+ = x + dt v+``.
 It is first order, conserves the energy of the undamped coupler chain to O(dt) without drift,
 and is stable for ``dt < 2/omega_max``; the step is chosen far below that (and below the period

@@ -14,6 +14,8 @@ from numba import njit
 
 from trainsim3d.errors import InputError
 
+MAX_PROFILE_POINTS = 50_000_000  # 1 m sampling of 50 000 km: 2 GB of profile arrays
+
 
 @dataclass(frozen=True)
 class TrackProfile:
@@ -111,6 +113,11 @@ def profile_from_alignment(alignment, *, spacing_m: float = 1.0, margin_m: float
     is accurate to far better than the resistance laws themselves.
     """
     n = max(int(np.ceil((alignment.end_m - alignment.start_m) / spacing_m)) + 1, 2)
+    if n > MAX_PROFILE_POINTS:
+        raise InputError(f"route '{getattr(alignment, 'name', 'alignment')}': "
+                         f"{alignment.end_m - alignment.start_m:.4g} m sampled every "
+                         f"{spacing_m:g} m needs {n:.3g} profile points, more than the "
+                         f"{MAX_PROFILE_POINTS:.0e} a run holds")
     s = np.linspace(alignment.start_m, alignment.end_m, n)
     grade = np.asarray(alignment.gradient(s), dtype=float)
     curv = np.abs(np.asarray(alignment.curvature(s), dtype=float))

@@ -37,8 +37,8 @@ from trainsim3d.longitudinal.state import (advance_state, due_placed, due_timed,
 MAX_STEP_S = 5e-3
 STEP_SAFETY = 0.1
 SPEED_LIMIT_MPS = 150.0
-# a run larger than this many vehicle-steps is refused up front (~1.5 days at the cost below)
-MAX_VEHICLE_STEPS = 5e12
+# a run larger than this many vehicle-steps is refused up front (~7 h at the cost below)
+MAX_VEHICLE_STEPS = 1e12
 COST_S_PER_VEHICLE_STEP = 25e-9  # measured 13-19 ns on the benchmark; a round upper figure
 
 
@@ -58,7 +58,8 @@ def stiffest_slope_n_per_m(row: np.ndarray) -> float:
     if model == cp.MODEL_MT2:
         slopes.append(row[cp.P_KDW])
         if row[cp.P_TAU] > 0 and row[cp.P_X0] > 0:
-            slopes.append(row[cp.P_F0] * row[cp.P_TAU] / (1 - math.exp(-row[cp.P_TAU] * row[cp.P_X0])))
+            slopes.append(row[cp.P_F0] * row[cp.P_TAU]
+                          / (1 - math.exp(-row[cp.P_TAU] * row[cp.P_X0])))
     return float(max(slopes))
 
 
@@ -149,12 +150,11 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
     if not (math.isfinite(dt) and dt > 0):
         raise InputError(f"time step must be > 0 s, got {dt_s!r}")
     n = model.n_vehicles
-    total_steps = duration_s / dt
-    check_run_size(n_vehicles=n, steps=int(min(total_steps, 1e18)),
-                   samples=int(min(duration_s / max(output_interval_s, dt), 1e18)) + 2)
     # the output interval is a whole number of steps
-    steps_per_output = max(1, int(round(output_interval_s / dt)))
+    steps_per_output = max(1, int(round(min(output_interval_s / dt, 1e18))))
     out_dt = steps_per_output * dt
+    check_run_size(n_vehicles=n, steps=int(min(duration_s / dt, 1e18)),
+                   samples=int(min(duration_s / out_dt, 1e18)) + 2)
     n_full = int(math.floor(duration_s / out_dt + 1e-9))
     tail_steps = int(round((duration_s - n_full * out_dt) / dt))
     n_out = n_full + 1 + (1 if tail_steps > 0 else 0)

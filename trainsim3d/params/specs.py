@@ -35,6 +35,7 @@ class TractionSpec:
     """
 
     notches: int
+    continuous_notch: bool = False  # the notches stand for a continuous handle
     law: str = "power_limited"
     max_force_n: float = 0.0
     max_power_w: float = 0.0

@@ -10,7 +10,8 @@ File layout (every number in the unit its key names, or a string with a unit)::
                   stop_deflection_m, stop_stiffness_n_per_m and the model's own keys
     [brake]       law = fixed_force (max_force_n) | blocks (blocks, block_force_max_n,
                   block_friction); fill_time_s, emergency_fill_time_s, release_time_s
-    [traction]    locomotives: notches, law = power_limited | table, max_force_n,
+    [traction]    locomotives: notches, continuous_notch (true: a continuous handle, so
+                  fractional notches are allowed), law = power_limited | table, max_force_n,
                   max_power_w, max_dynamic_brake_n, max_dynamic_brake_power_w,
                   adhesion_coefficient (or table_speed_kmh / table_force_kn ...)
 
@@ -117,6 +118,8 @@ BRAKE = (Field("law", "str", choices=BRAKE_LAWS),
          Field("filling_curve", "str", required=False, default="linear",
                choices=FILLING_CURVE_NAMES))
 TRACTION = (Field("notches", "int", min=1, max=100),
+            Field("continuous_notch", "bool", required=False, default=False,
+                  doc="true: the notches stand for a continuous handle (fractional notches)"),
             Field("law", "str", choices=TRACTION_LAWS),
             Field("max_force_n", required=False, default=0.0, min=0.0, max=3e6,
                   dimension="force", unit="N"),
@@ -304,7 +307,8 @@ def load_vehicle(name_or_path: str | Path, *,
                 raise InputError(f"{path} [traction]: law table needs table_speed_kmh and "
                                  "table_force_kn")
         traction = TractionSpec(
-            notches=tr["notches"], law=tr["law"], max_force_n=tr["max_force_n"],
+            notches=tr["notches"], continuous_notch=tr["continuous_notch"], law=tr["law"],
+            max_force_n=tr["max_force_n"],
             max_power_w=tr["max_power_w"], max_dynamic_brake_n=tr["max_dynamic_brake_n"],
             max_dynamic_brake_power_w=tr["max_dynamic_brake_power_w"],
             table_speed_mps=tuple(v / 3.6 for v in tr["table_speed_kmh"]),

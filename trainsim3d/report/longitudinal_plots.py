@@ -12,8 +12,10 @@ import numpy as np  # noqa: E402
 
 
 def plot_longitudinal(result, worst: dict, directory: str | Path, *, title: str = "") -> list:
-    """Write ``speed.png``, ``speed_heatmap.png``, ``coupler_heatmap.png`` and
-    ``coupler_extremes.png``."""
+    """Write ``speed.png``, ``speed_heatmap.png`` and, for a train with couplers,
+    ``coupler_heatmap.png`` and ``coupler_extremes.png``. The title is shown as plain text
+    (a ``$`` in a scenario name is not read as mathematics)."""
+    title = title.replace("$", r"\$")
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -22,10 +24,12 @@ def plot_longitudinal(result, worst: dict, directory: str | Path, *, title: str 
                             directory / "speed.png", xlabel="time (s)", ylabel="speed (km/h)",
                             title=f"{title}: speed" if title else "speed"))
 
-    limit = float(np.max(np.abs(result.coupler_force_n))) / 1e3 or 1.0
     paths.append(_heatmap(result.t_s, result.speed_mps * 3.6, directory / "speed_heatmap.png",
                           title="speed along the train (km/h)", label="km/h",
                           ylabel="vehicle number (from the front)", cmap="viridis"))
+    if result.coupler_force_n.shape[1] == 0:  # a single vehicle: no coupler to draw
+        return paths
+    limit = float(np.max(np.abs(result.coupler_force_n))) / 1e3 or 1.0
     paths.append(_heatmap(result.t_s, result.coupler_force_n / 1e3,
                           directory / "coupler_heatmap.png",
                           title="coupler force along the train (kN, tension positive)",

@@ -20,7 +20,8 @@ def _model(brakes):
 
 
 def test_front_initiated_wave_reaches_each_vehicle_at_distance_over_speed():
-    arrays = pack_train(_model(BrakeSystem(system="pneumatic", emergency_speed_mps=280.0)), dt_s=1e-3)
+    arrays = pack_train(_model(BrakeSystem(system="pneumatic", emergency_speed_mps=280.0)),
+                        dt_s=1e-3)
     # centre of vehicle i is half lengths away: loco 38.228 m, wagons 12.0 m
     expected_3 = (38.228 / 2 + 12.0 + 12.0 + 12.0 / 2) / 280.0
     delays = arrays.signal_delay_s(280.0)
