@@ -8,6 +8,7 @@ signed force along the direction of travel (negative uphill).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from trainsim3d.params.resistance_coefficients import (  # noqa: F401  (re-exported)
     CURVE_RESISTANCE_LAWS, curve_resistance_coefficient_n_m, tbt1407_to_abc)
@@ -55,3 +56,26 @@ def curve_resistance_chou_xia_n(curvature_per_m, *, mass_kg, wheelbase_m):
     """
     degree = 0.5 * wheelbase_m * np.abs(np.asarray(curvature_per_m, dtype=float))
     return 0.004 * degree * mass_kg
+
+
+# ---- scalar forms compiled for the 1-D kernel (the same laws, per-vehicle coefficients) ------
+
+@njit(cache=True, inline="always")
+def davis_abc_n(speed_mps, a_n, b_ns_per_m, c_ns2_per_m2):
+    """Running resistance ``R = A + B |v| + C v^2`` (N) with a vehicle's coefficients (the
+    Davis form of :func:`davis_resistance_n` times the mass, or :func:`tbt1407_to_abc`)."""
+    return a_n + b_ns_per_m * abs(speed_mps) + c_ns2_per_m2 * speed_mps * speed_mps
+
+
+@njit(cache=True, inline="always")
+def curve_resistance_k_n(k_n_m, abs_curvature_per_m):
+    """Curve resistance ``K |curvature|`` (N) with the coefficient of
+    :func:`curve_resistance_coefficient_n_m` (600/R: ``K = 0.6 m g``)."""
+    return k_n_m * abs_curvature_per_m
+
+
+@njit(cache=True, inline="always")
+def grade_force_sin_n(mass_kg, sin_grade):
+    """Gravity along the track from the sine of the gradient, ``-m g sin(theta)`` (N), the
+    form of :func:`grade_force_n` for a profile that stores ``sin(theta)``."""
+    return -mass_kg * G_MPS2 * sin_grade

@@ -33,6 +33,13 @@ def power_limited_traction_n(speed_mps, notch_fraction, max_force_n, max_power_w
 
 
 @njit(cache=True, inline="always")
+def dynamic_brake_fade(speed_mps):
+    """Fade of the dynamic brake at low speed, ``min(1, |v| / 2.8 m/s)`` (format's declared
+    model): full above 2.8 m/s, linear to zero at standstill."""
+    return min(1.0, abs(speed_mps) / DYNAMIC_BRAKE_FADE_MPS)
+
+
+@njit(cache=True, inline="always")
 def power_limited_dynamic_brake_n(speed_mps, notch_fraction, max_force_n, max_power_w):
     """Dynamic-brake effort magnitude ``(n/N) min(F, P/max(v,1)) min(1, v/2.8 m/s)`` (N, >= 0).
 
@@ -41,7 +48,7 @@ def power_limited_dynamic_brake_n(speed_mps, notch_fraction, max_force_n, max_po
     if notch_fraction <= 0.0:
         return 0.0
     speed = abs(speed_mps)
-    fade = min(1.0, speed / DYNAMIC_BRAKE_FADE_MPS)
+    fade = dynamic_brake_fade(speed_mps)
     return notch_fraction * min(max_force_n, max_power_w / max(speed, MIN_POWER_SPEED_MPS)) * fade
 
 

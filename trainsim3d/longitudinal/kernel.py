@@ -29,10 +29,11 @@ import math
 import numpy as np
 from numba import njit
 
-from trainsim3d.forces.brakes import block_friction, fill_toward, slew_toward
+from trainsim3d.forces.brakes import FILLING_CURVES, block_friction, fill_toward, slew_toward
 from trainsim3d.forces.couplers import N_STATE, coupler_rows_force_n
-from trainsim3d.forces.traction import (notch_table_effort_n, power_limited_dynamic_brake_n,
-                                        power_limited_traction_n)
+from trainsim3d.forces.resistance import curve_resistance_k_n, davis_abc_n, grade_force_sin_n
+from trainsim3d.forces.traction import (adhesion_limit_n, dynamic_brake_fade, notch_table_effort_n,
+                                        power_limited_dynamic_brake_n, power_limited_traction_n)
 from trainsim3d.longitudinal.chain import chain_forces_n
 from trainsim3d.longitudinal.profile import profile_lookup
 from trainsim3d.units import G_MPS2
@@ -95,6 +96,7 @@ SEG_SLOPE_C = 7
 SEG_C1 = 8
 N_SEG = 9
 
+FILL_LINEAR = FILLING_CURVES["linear"]
 # traction laws
 TRACTION_POWER_LIMITED = 0
 TRACTION_TABLE = 1
@@ -236,8 +238,8 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
         veh[i, VEH_BRAKE_FMAX] = brake_fmax[i]
         veh[i, VEH_LOCO] = 1.0 if is_loco[i] else 0.0
         veh[i, VEH_NOTCH] = notch_frac[i]
-        veh[i, VEH_FILL_LINEAR] = 1.0 if fill_curve[i] == 0 else 0.0
-        veh[i, VEH_BRAKE_FIXED] = 1.0 if brake_law[i] == 0 else 0.0
+        veh[i, VEH_FILL_LINEAR] = 1.0 if fill_curve[i] == FILL_LINEAR else 0.0
+        veh[i, VEH_BRAKE_FIXED] = 1.0 if brake_law[i] == BRAKE_FIXED_FORCE else 0.0
         veh[i, VEH_BRAKE_FRAC] = brake_frac[i]
         veh[i, VEH_TRACTION_OUT] = traction_out[i]
         veh[i, VEH_BRAKE_OUT] = brake_out[i]
@@ -305,7 +307,7 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
                 f_cpl += cpl_force[i - 1]
             if i < nc:
                 f_cpl -= cpl_force[i]
-            f_grade = -m * G_MPS2 * sin_g
+            f_grade = grade_force_sin_n(m, sin_g)
             f_trac = 0.0
             f_db = 0.0
             loco = veh[i, VEH_LOCO] != 0.0
@@ -321,9 +323,9 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
                     for z in range(adh_from.shape[1]):
                         if adh_from[i, z] <= si <= adh_to[i, z]:
                             mu = min(mu, adh_zone_mu[i, z])
-                    cap = mu * m * G_MPS2
+                    cap = adhesion_limit_n(m, mu)
                     if nf > 0.0:
-                        if trac_law[i] == 0:
+                        if trac_law[i] == TRACTION_POWER_LIMITED:
                             f_trac = power_limited_traction_n(vi, nf, trac_fmax[i], trac_pmax[i])
                         else:
                             f_trac = notch_table_effort_n(vi, nf, tab_v, tab_f, i, tab_n[i],
@@ -331,12 +333,12 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
                         if f_trac > cap:
                             f_trac = cap
                     else:
-                        if trac_law[i] == 0:
+                        if trac_law[i] == TRACTION_POWER_LIMITED:
                             f_db = power_limited_dynamic_brake_n(vi, -nf, db_fmax[i], db_pmax[i])
                         else:
                             f_db = notch_table_effort_n(vi, -nf, db_tab_v, db_tab_f, i,
                                                         db_tab_n[i], db_tab_rows[i])
-                            f_db *= min(1.0, abs(vi) / 2.8)
+                            f_db *= dynamic_brake_fade(vi)
                         if f_db > cap:
                             f_db = cap
             veh[i, VEH_TRACTION_OUT] = f_trac - f_db
@@ -370,8 +372,8 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
                                          block_mu[i])
                     f_air = blocks[i] * k_block * phi
             veh[i, VEH_BRAKE_OUT] = f_air
-            f_run = veh[i, VEH_RES_A] + veh[i, VEH_RES_B] * abs(vi) + veh[i, VEH_RES_C] * vi * vi
-            f_curve = veh[i, VEH_CURVE_K] * curv
+            f_run = davis_abc_n(vi, veh[i, VEH_RES_A], veh[i, VEH_RES_B], veh[i, VEH_RES_C])
+            f_curve = curve_resistance_k_n(veh[i, VEH_CURVE_K], curv)
             resist = f_run + f_air + f_curve
             applied = f_cpl + f_trac + f_grade
             if has_ext:
