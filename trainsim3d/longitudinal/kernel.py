@@ -15,7 +15,7 @@ would change sign within a step is stopped at zero.
 Speed (about 18 ns per vehicle-step with MT-2 gears, 13-14 with linear_slack, on the benchmark
 of ``benchmarks/bench_longitudinal.py``; every item below is bit-identical to the plain loops):
 the couplers run as one chain loop from compact parameter sets
-(:func:`~trainsim3d.forces.couplers.chain_forces_n`); the per-vehicle constants, brake state,
+(:func:`~trainsim3d.longitudinal.chain.chain_forces_n`); the per-vehicle constants, brake state,
 outputs and current profile segment are rows of one per-call array, so the vehicle loop reads
 one base pointer instead of ~20 array arguments reloaded from the stack; the segment search
 runs only when a vehicle leaves its segment's window, the filling law only while a brake
@@ -36,7 +36,6 @@ from trainsim3d.forces.traction import (adhesion_limit_n, dynamic_brake_fade, no
                                         power_limited_dynamic_brake_n, power_limited_traction_n)
 from trainsim3d.longitudinal.chain import chain_forces_n
 from trainsim3d.longitudinal.profile import profile_lookup
-from trainsim3d.units import G_MPS2
 
 # energy accumulator slots (J): work done on the vehicles by each force family
 E_TRACTION = 0
@@ -194,9 +193,9 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
     ``presc_x`` instead of the integrated values (the couplers see them on the next step).
 
     ``chain_kind``, ``chain_set``, ``chain_sets``: the compact connection sets of
-    :func:`~trainsim3d.forces.couplers.chain_sets` (empty arrays when the train has a coupler
+    :func:`~trainsim3d.longitudinal.chain.chain_sets` (empty arrays when the train has a coupler
     model without a chain form); with them the couplers, gaps and the first half of the
-    coupler work are one loop (:func:`~trainsim3d.forces.couplers.chain_forces_n`, bit-identical
+    coupler work are one loop (:func:`~trainsim3d.longitudinal.chain.chain_forces_n`, bit-identical
     to the separate loops used otherwise).
 
     ``extremes`` (``N_EXTREME`` x n - 1) tracks every coupler's largest tension and

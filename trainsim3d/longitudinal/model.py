@@ -1,8 +1,11 @@
 """The 1-D train as plain arrays: one row per vehicle, one coupler row per connection.
 
-:class:`VehicleSpec` holds one vehicle's resolved longitudinal parameters in SI;
 :class:`TrainModel` is the whole train (vehicles front to rear, coupler connections, track
-profile, brake system) ready for :func:`trainsim3d.longitudinal.solver.solve`.
+profile, brake system) ready for :func:`trainsim3d.longitudinal.solver.solve` and the stepping
+API of :mod:`trainsim3d.longitudinal.stepping`. The vehicles are
+:class:`~trainsim3d.params.specs.VehicleSpec` (re-exported here with ``BrakeSpec`` and
+``TractionSpec``; they live in ``params`` so that the 3-D builders read them without this
+package).
 """
 
 from __future__ import annotations
