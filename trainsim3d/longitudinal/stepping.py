@@ -33,10 +33,11 @@ import math
 import numpy as np
 
 from trainsim3d.errors import InputError, SolverError
-from trainsim3d.longitudinal.state import (NO_EXTERNAL_FORCE, NO_PRESCRIBED_MOTION, PackedTrain,
-                                          TrainState, advance_state, due_placed, due_timed,
-                                          initial_state, new_hints, next_trigger_m, pack_train)
+from trainsim3d.longitudinal import kernel as kn
 from trainsim3d.longitudinal.model import TrainModel
+from trainsim3d.longitudinal.state import (NO_EXTERNAL_FORCE, NO_PRESCRIBED_MOTION, PackedTrain,
+                                          TrainState, due_placed, due_timed, initial_state,
+                                          new_hints, next_trigger_m, pack_train)
 from trainsim3d.longitudinal.solver import stable_step_s
 
 
@@ -73,6 +74,15 @@ class TrainStepper:
                                                controls=controls)
         self._hints = new_hints(self.packed)
         self._scratch = self.state.copy()
+        p = self.packed
+        # the constant arguments of the kernel call, gathered once
+        self._constants = (p.vf, p.vi, p.tab_v, p.tab_f, p.db_tab_v, p.db_tab_f, p.adhesion,
+                           p.faults, p.profile, p.seg_tab, p.chain_kind, p.chain_set,
+                           p.chain_sets, p.couplers)
+        self._brake_reg = p.model.brakes.speed_regularisation_mps
+        self._events_of = None
+        self._next_timed_s = math.inf
+        self._next_placed_m = math.inf
         self.pending: TrainState | None = None
         self._prescribed = np.zeros((3, self.packed.n_vehicles))
         self.steps = 0
@@ -105,11 +115,20 @@ class TrainStepper:
         (N, tension positive; a view valid until the next call). The committed state does
         not change until :meth:`commit`."""
         committed = self.state
-        ctl = due_placed(self.packed, committed.controls, time_s=committed.t_s,
-                         lead_m=float(committed.x[0]))
-        ctl = due_timed(self.packed, ctl, time_s=committed.t_s)
-        if ctl is not committed.controls:  # a command applies: the committed state keeps its
-            committed = TrainState(committed.buffer, committed.cursors, ctl)  # own controls
+        ctl = committed.controls
+        if ctl is not self._events_of:  # the next command's trigger, once per controls object
+            self._events_of = ctl
+            self._next_timed_s = ctl.timed[ctl.timed_next].time_s \
+                if ctl.timed_next < len(ctl.timed) else math.inf
+            self._next_placed_m = next_trigger_m(ctl)
+        t_s = committed.buffer[0]
+        # (a superset of the exact tests of due_placed / due_timed, which decide)
+        if committed.x[0] >= self._next_placed_m or \
+                (self._next_timed_s - t_s) / self.packed.dt_s <= 0.5 + 1e-9:
+            ctl = due_placed(self.packed, ctl, time_s=float(t_s), lead_m=float(committed.x[0]))
+            ctl = due_timed(self.packed, ctl, time_s=float(t_s))
+            if ctl is not committed.controls:  # a command applies: the committed state
+                committed = TrainState(committed.buffer, committed.cursors, ctl)  # keeps its own
         pending = self._scratch
         force = NO_EXTERNAL_FORCE
         if external_force_n is not None:
@@ -117,9 +136,13 @@ class TrainStepper:
             if force.shape != (self.n_vehicles,):
                 raise InputError(f"external_force_n: expected {self.n_vehicles} forces (one per "
                                  f"vehicle), got shape {force.shape}")
-        done = advance_state(self.packed, committed, pending, self._hints, n_steps=1,
-                             trigger_lead_m=next_trigger_m(ctl), external_force_n=force,
-                             prescribed=self._prescription(prescribed))
+        presc = NO_PRESCRIBED_MOTION if not prescribed else self._prescription(prescribed)
+        done = kn.advance_packed(*self._constants, ctl.cf, ctl.ev, ctl.n_ev, committed.buffer,
+                                 pending.buffer, committed.cursors, pending.cursors, True,
+                                 self._hints[0], self._hints[1], force, presc, self.packed.dt_s,
+                                 1, self._next_placed_m if ctl is self._events_of
+                                 else next_trigger_m(ctl), self._brake_reg)
+        pending.controls = ctl
         if done < 0:
             raise SolverError(f"1-D step diverged at t = {committed.t_s:.3f} s (non-finite "
                               f"speed); try a smaller time step than {self.dt_s:g} s")
