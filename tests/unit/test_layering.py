@@ -30,7 +30,9 @@ MAY_IMPORT = {
     "mixed": {"longitudinal", "mbs"},
     "window": {"longitudinal", "mbs"},
     "scenario": {"params", "track", "longitudinal", "mbs", "mixed", "window"},
-    "batch": {"scenario", "validation", "metrics", "contact"},
+    # batch, report, cli are one top layer ("everything above, nothing imports them"): among
+    # themselves, a batch writes each run's report with report's writers
+    "batch": {"scenario", "validation", "metrics", "contact", "report"},
     "report": {"scenario", "validation", "metrics", "contact", "longitudinal", "track"},
     "commands": {"scenario", "validation", "report", "batch", "metrics", "contact"},
     "cli": {"commands", "report", "batch", "scenario", "validation", "contact", "track"},
