@@ -8,7 +8,10 @@ signed force along the direction of travel (negative uphill).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from trainsim3d.params.resistance_coefficients import (  # noqa: F401  (re-exported)
+    CURVE_RESISTANCE_LAWS, curve_resistance_coefficient_n_m, tbt1407_to_abc)
 from trainsim3d.units import G_MPS2, KMH_PER_MPS
 
 
@@ -30,13 +33,6 @@ def tbt1407_resistance_n(speed_mps, *, mass_kg, a_n_per_kn, b_n_per_kn_kmh, c_n_
     v_kmh = np.abs(np.asarray(speed_mps, dtype=float)) * KMH_PER_MPS
     unit_n_per_kn = a_n_per_kn + b_n_per_kn_kmh * v_kmh + c_n_per_kn_kmh2 * v_kmh * v_kmh
     return unit_n_per_kn * mass_kg * G_MPS2 / 1000.0
-
-
-def tbt1407_to_abc(*, mass_kg, a_n_per_kn, b_n_per_kn_kmh, c_n_per_kn_kmh2):
-    """Convert TB/T 1407 coefficients to ``R = A + B*|v| + C*v^2`` with v in m/s (N, N s/m, ...)."""
-    weight_kn = mass_kg * G_MPS2 / 1000.0
-    return (a_n_per_kn * weight_kn, b_n_per_kn_kmh * weight_kn * KMH_PER_MPS,
-            c_n_per_kn_kmh2 * weight_kn * KMH_PER_MPS ** 2)
 
 
 def grade_force_n(grade, *, mass_kg):
@@ -62,17 +58,24 @@ def curve_resistance_chou_xia_n(curvature_per_m, *, mass_kg, wheelbase_m):
     return 0.004 * degree * mass_kg
 
 
-CURVE_RESISTANCE_LAWS = ("600_over_R", "chou_xia", "none")
+# ---- scalar forms compiled for the 1-D kernel (the same laws, per-vehicle coefficients) ------
+
+@njit(cache=True, inline="always")
+def davis_abc_n(speed_mps, a_n, b_ns_per_m, c_ns2_per_m2):
+    """Running resistance ``R = A + B |v| + C v^2`` (N) with a vehicle's coefficients (the
+    Davis form of :func:`davis_resistance_n` times the mass, or :func:`tbt1407_to_abc`)."""
+    return a_n + b_ns_per_m * abs(speed_mps) + c_ns2_per_m2 * speed_mps * speed_mps
 
 
-def curve_resistance_coefficient_n_m(law: str, *, mass_kg: float, wheelbase_m: float) -> float:
-    """Coefficient K of a curve law written as ``R_curve = K * |curvature|`` (N m)."""
-    if law == "600_over_R":
-        return 0.6 * mass_kg * G_MPS2
-    if law == "chou_xia":
-        return 0.004 * 0.5 * wheelbase_m * mass_kg
-    if law == "none":
-        return 0.0
-    from trainsim3d.errors import unknown_name_error
+@njit(cache=True, inline="always")
+def curve_resistance_k_n(k_n_m, abs_curvature_per_m):
+    """Curve resistance ``K |curvature|`` (N) with the coefficient of
+    :func:`curve_resistance_coefficient_n_m` (600/R: ``K = 0.6 m g``)."""
+    return k_n_m * abs_curvature_per_m
 
-    raise unknown_name_error("curve resistance law", law, CURVE_RESISTANCE_LAWS)
+
+@njit(cache=True, inline="always")
+def grade_force_sin_n(mass_kg, sin_grade):
+    """Gravity along the track from the sine of the gradient, ``-m g sin(theta)`` (N), the
+    form of :func:`grade_force_n` for a profile that stores ``sin(theta)``."""
+    return -mass_kg * G_MPS2 * sin_grade
