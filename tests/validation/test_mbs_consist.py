@@ -102,7 +102,7 @@ def test_c70_curving_r500_against_the_published_band(tmp_path):
     stated. What holds whatever the profiles, and is asserted: outer Y and Y/Q above the inner
     ones, both wheel loads within 20 % .. 50 % of the static 115 kN, and the sign of Y (the
     outer rail pushes the wheelset towards the curve's centre)."""
-    from trainsim3d.params.scenario import load_scenario
+    from trainsim3d.scenario import load_scenario
     from trainsim3d.run3d import run_3d
 
     sc = load_scenario("scenarios/c70_curving_r500.toml")

@@ -15,7 +15,8 @@ from trainsim3d.cli import main
 from trainsim3d.reference import shared_path
 from trainsim3d.errors import InputError
 from trainsim3d.validation.package import load_measured_run
-from trainsim3d.validation.replay import Extension, replay, replay_errors
+from trainsim3d.validation.registry import Extension
+from trainsim3d.validation.replay import replay, replay_errors
 
 SAMPLE = shared_path("measured-runs", "sample-offset")
 pytestmark = pytest.mark.skipif(not SAMPLE.is_dir(), reason="shared sample not present")
@@ -33,7 +34,7 @@ def test_offset_compensated_replay_reproduces_record(run):
     # coupler force: the record's noise is 4 kN; slack-action transients add a few tens of kN
     assert errors["coupler_A_rmse_kN"] < 60.0
     # the simulated kilometre point follows the precise recorder within 5 m everywhere
-    assert np.max(np.abs(sim.distance_km - run.recorded["distance_km"])) < 0.005
+    assert np.max(np.abs(sim.distance_km * 1000.0 - run.recorded["position_m"])) < 5.0
 
 
 def test_naive_replay_does_not(run):

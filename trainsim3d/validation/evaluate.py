@@ -15,18 +15,17 @@ residuals have a floor no parameter removes; the jitter level per block does con
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from trainsim3d.forces import couplers as cp
-from trainsim3d.longitudinal.solver import stiffest_slope_n_per_m
+from trainsim3d.longitudinal.solver import stable_step_s
 from trainsim3d.validation.compare import (JITTER_WINDOW_S, Residuals, jitter_level_shift,
+                                           record_channels,
                                            jitter_mismatch, jitter_power, normalised_mse,
                                            residuals)
 from trainsim3d.validation.package import MeasuredRun
 from trainsim3d.validation.reconcile import noise_floor_sigma, noise_sigma, split_blocks
-from trainsim3d.validation.replay import Extension, ReplayResult, build_replay_model, replay
+from trainsim3d.validation.replay import (ModelChanges, ReplayResult, build_replay_model,
+                                          model_changes, replay)
 
 FIT_STEP_CAP_S = 0.02
 # fraction of the explicit stability limits used by the fitting step: 2/omega_max of the
@@ -36,20 +35,11 @@ FIT_STEP_FRACTION = 0.5
 SIGMA_FLOOR = {"speed_kmh": 0.02, "coupler_A_kN": 0.5}  # never trust a record below these
 
 
-def fitting_step_s(run: MeasuredRun, extensions=()) -> float:
+def fitting_step_s(run: MeasuredRun, extensions=(), *,
+                   changes: ModelChanges | None = None) -> float:
     """A coarse but stable step for the fitting loops (a few times the reporting step)."""
-    model, _ = build_replay_model(run, extensions)
-    masses = np.array([v.mass_kg for v in model.vehicles])
-    if model.n_vehicles < 2:
-        return FIT_STEP_CAP_S
-    k_max = max(stiffest_slope_n_per_m(row) for row in model.connections)
-    d_max = max(float(np.max(model.connections[:, cp.P_D])), 0.0)
-    dt = FIT_STEP_CAP_S
-    if k_max > 0:
-        dt = min(dt, FIT_STEP_FRACTION * 2.0 / (2.0 * math.sqrt(k_max / masses.min())))
-    if d_max > 0:
-        dt = min(dt, FIT_STEP_FRACTION * 0.5 * masses.min() / d_max)
-    return float(dt)
+    model, _ = build_replay_model(run, extensions, changes=changes)
+    return float(stable_step_s(model, fraction=FIT_STEP_FRACTION, max_step_s=FIT_STEP_CAP_S))
 
 
 def _key(extensions) -> tuple:
@@ -63,7 +53,7 @@ class Evaluator:
     def __init__(self, run: MeasuredRun, *, block_s: float = 30.0,
                  sigma: dict | None = None):
         self.run = run
-        rec = run.recorded
+        rec = record_channels(run)
         self.sigma = sigma or {
             "speed_kmh": max(noise_sigma(rec["speed_kmh"]), SIGMA_FLOOR["speed_kmh"]),
             "coupler_A_kN": max(noise_sigma(rec["coupler_A_kN"]), SIGMA_FLOOR["coupler_A_kN"])}
@@ -89,15 +79,13 @@ class Evaluator:
         self._steps: dict = {}
 
     def step_s(self, extensions) -> float:
-        # the step depends only on the coupler damping scale (and the fixed train)
-        scale = 1.0
-        for e in extensions:
-            if e.cause == "coupler_damping":
-                scale *= e.parameters["damping_scale"]
+        # the step is taken from the declared train with only the coupler damping changed
+        # (the scale the extensions make), so that every other cause is fitted at one step
+        scale = model_changes(self.run, extensions).damping_scale
         key = round(scale, 6)
         if key not in self._steps:
-            self._steps[key] = fitting_step_s(self.run, [Extension("coupler_damping",
-                                                                   {"damping_scale": scale})])
+            self._steps[key] = fitting_step_s(self.run,
+                                              changes=ModelChanges(damping_scale=scale))
         return self._steps[key]
 
     def simulate(self, extensions=()) -> ReplayResult:
