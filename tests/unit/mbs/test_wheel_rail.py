@@ -206,20 +206,23 @@ def test_wheelset_follows_a_vertical_rail_irregularity(coarse_table):
     assert np.max(np.abs(z[inside] - expected)) < 0.02 * amplitude  # measured: 10 um
 
 
-@pytest.mark.parametrize("route_name, s0_m, speed_mps", [
-    ("curve_r300", 290.0, 20.0),   # V^2/R - g sin(phi) = +0.68 m/s^2 (cant deficiency)
-    ("curve_r300", 305.0, 8.0),    # -0.44 m/s^2 (cant excess)
-    ("curve_r500", 285.0, 22.0),   # +0.45 m/s^2
-    ("curve_r500", 295.0, 8.0),    # -0.40 m/s^2
+@pytest.mark.parametrize("route_name, into_transition_m, speed_mps", [
+    ("curve_r300", 40.0, 20.0),   # V^2/R - g sin(phi) = +0.68 m/s^2 (cant deficiency)
+    ("curve_r300", 55.0, 8.0),    # -0.44 m/s^2 (cant excess)
+    ("curve_r500", 35.0, 22.0),   # +0.45 m/s^2
+    ("curve_r500", 45.0, 8.0),    # -0.40 m/s^2
 ])
 def test_curving_lateral_forces_balance_the_unbalanced_lateral_force(fine_table, route_name,
-                                                                    s0_m, speed_mps):
+                                                                    into_transition_m,
+                                                                    speed_mps):
     """From the clothoid into the canted circular curve: in the steady part the sum of Y over
     both wheels balances the lateral loads, m V^2 kappa cos(phi) - (m g + W) sin(phi), for the
     wheelset's mass m and a vertical (global) axle load W (signs from the route's curvature
     kappa and roll phi). The vehicle form with m the whole vehicle is the wagon model's test;
     a free 10 t wheelset (its axle load as mass) chattered on its flange instead of settling."""
     route = load_route(route_name)
+    # start inside the entry transition (the second element), wherever the route puts it
+    s0_m = float(route.element_start_m[1]) + into_transition_m
     load = 100e3
     model = MbsModel()
     ws = add_wheelset(model, route, vehicle=1, index=1, s_m=s0_m, mass_kg=WHEELSET_MASS_KG,
