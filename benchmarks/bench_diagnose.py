@@ -19,9 +19,9 @@ from trainsim3d.validation.diagnose import DEFAULT_CANDIDATES, diagnose
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.replay import Extension
 from trainsim3d.validation.synthetic import make_synthetic_run
-from trainsim3d.reference import shared_path
 
-SAMPLE = shared_path("measured-runs", "sample-offset")
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "tests" / "data" / "measured-runs" / "sample-offset"
 
 
 def main() -> None:

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -53,10 +54,10 @@ from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.solver import solve, stable_step_s
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.replay import Extension, build_replay_model
-from trainsim3d.reference import shared_path
 from trainsim3d.units import G_MPS2
 
-SAMPLE = str(shared_path('measured-runs', 'sample-offset'))
+SAMPLE = str(Path(__file__).resolve().parents[1] / 'tests' / 'data' / 'measured-runs'
+             / 'sample-offset')
 OFFSET = Extension("input_offset", {"offset_km": 1.5})
 FINE_S = 0.1
 

@@ -13,9 +13,8 @@ from trainsim3d.cli import main
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.replay import Extension
 from trainsim3d.validation.synthetic import make_synthetic_run
-from trainsim3d.reference import shared_path
 
-SAMPLE = shared_path("measured-runs", "sample-offset")
+SAMPLE = Path(__file__).resolve().parents[1] / "data" / "measured-runs" / "sample-offset"
 SMALL = [("loco-7E1", 2, 1), ("wagon-coalink", 20, 1), ("loco-7E1", 1, 2),
          ("wagon-coalink", 20, 1)]
 

@@ -1,4 +1,4 @@
-"""Manchester benchmark case A-2.2 against CONTACT (../shared/reference-data/contact/).
+"""Manchester benchmark case A-2.2 against CONTACT (tests/data/contact/).
 
 S1002 on UIC60 (1:40 in the file), Fz 10 kN per wheel, mu 0.3, G 82 GPa, nu 0.28, gauge 1435 mm,
 back-to-back 1360 mm, radius 460 mm, y = 0-10 mm, yaw 2.4 y mrad, V = 2 m/s. Our simplification:
@@ -28,9 +28,8 @@ import pytest
 
 from trainsim3d.contact.geometry import ContactGeometry
 from trainsim3d.contact.wheelset import wheelset_rail_forces
-from trainsim3d.reference import shared_path
 
-DATA = shared_path('reference-data', 'contact')
+DATA = Path(__file__).resolve().parents[1] / "data" / "contact"
 MU_FZ = 0.3 * 1e4
 
 

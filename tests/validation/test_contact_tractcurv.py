@@ -1,4 +1,4 @@
-"""Traction curve of CONTACT's tractcurv case (../shared/reference-data/contact/).
+"""Traction curve of CONTACT's tractcurv case (tests/data/contact/).
 
 R 625 mm, Q 106.7 kN, V 10 m/s, a/b 0.5 (CONTACT examples/tractcurv.inp: A1 = 1/(2R),
 a/b = 0.5 -> a = 6.30 mm, b = 12.61 mm by Hertz), G 82 GPa, nu 0.28. Series: 1 exact Coulomb
@@ -33,9 +33,8 @@ import pytest
 
 from trainsim3d.contact.creep import creep_forces
 from trainsim3d.contact.hertz import _curvature_ratio, hertz_ellipse
-from trainsim3d.reference import shared_path
 
-REF = shared_path('reference-data', 'contact', 'contact_tractcurv_ref.csv')
+REF = Path(__file__).resolve().parents[1] / "data" / "contact" / "contact_tractcurv_ref.csv"
 FN = 106.7e3
 
 

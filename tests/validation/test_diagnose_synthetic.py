@@ -19,9 +19,8 @@ from trainsim3d.validation.diagnose import diagnose
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.replay import Extension, replay, replay_errors
 from trainsim3d.validation.synthetic import make_synthetic_run, with_air_braking
-from trainsim3d.reference import shared_path
 
-SAMPLE = shared_path("measured-runs", "sample-offset")
+SAMPLE = Path(__file__).resolve().parents[1] / "data" / "measured-runs" / "sample-offset"
 # a 55-vehicle train: a lead group of 2, 26 wagons, a mid group of 2, 25 wagons
 CONSIST = [("loco-7E1", 2, 1), ("wagon-coalink", 26, 1), ("loco-7E1", 2, 2),
            ("wagon-coalink", 25, 1)]

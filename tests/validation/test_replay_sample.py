@@ -12,13 +12,11 @@ import numpy as np
 import pytest
 
 from trainsim3d.cli import main
-from trainsim3d.reference import shared_path
 from trainsim3d.errors import InputError
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.replay import Extension, replay, replay_errors
 
-SAMPLE = shared_path("measured-runs", "sample-offset")
-pytestmark = pytest.mark.skipif(not SAMPLE.is_dir(), reason="shared sample not present")
+SAMPLE = Path(__file__).resolve().parents[1] / "data" / "measured-runs" / "sample-offset"
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 ! alias: S1002
 ! source: Manchester contact benchmark wheel profile S1002 (v3), as shipped with the CONTACT
 !         code by E.A.H. Vollebregt (github.com/eve70a/CONTACT, examples/), Apache-2.0.
-!         Copied unchanged below this note from ../shared/reference-data/profiles/.
+!         Copied unchanged below this note (see README.md in this folder).
 ! *************************************************
 ! ***        SIMPACK Rail-Wheel Profile         ***
 ! *************************************************

@@ -1,5 +1,8 @@
 """Profiles: reading, checks, building from definitions (tests/unit mirrors contact/profiles)."""
 
+import hashlib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -7,9 +10,8 @@ from trainsim3d.contact.profiles import (available_profiles, build_profile_from_
                                          load_profile, read_profile_table,
                                          read_simpack_profile, resample_profile)
 from trainsim3d.errors import InputError
-from trainsim3d.reference import shared_path
 
-SHARED = str(shared_path('reference-data', 'profiles'))
+PROFILE_ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_registered_names_cover_the_issue():
@@ -27,9 +29,28 @@ def test_s1002_read_as_simpack_does():
     tip = np.argmax(wheel.z_m)
     assert wheel.y_m[tip] < -0.04
     assert wheel.z_m[tip] == pytest.approx(0.028, abs=1e-5)
-    # copy in the project equals the shared reference file point by point
-    shared = read_simpack_profile(f"{SHARED}/MBench_S1002_v3.prw")
-    assert np.array_equal(shared.y_m, wheel.y_m) and np.array_equal(shared.z_m, wheel.z_m)
+
+
+# SHA-256 of the files as shipped with CONTACT (Manchester benchmark v3 profiles and the wide
+# R300 rail of its examples), taken from the upstream files before our note was put on top.
+UPSTREAM_SHA256 = {
+    "vehicles/profiles/MBench_S1002_v3.prw":
+        "008c1aa6293ffc8a5141e78a663b21e39ba8daccd4774029f79cfde0c45e0d1d",
+    "track/profiles/MBench_UIC60_v3.prr":
+        "5a431b69bd7ae8418b641412da6fdf1d852f4d9865080875cf3f0f3e874e3588",
+    "track/profiles/r300_wide.prr":
+        "21a256c48c52ecd1cb1a531b56120c6a730135ed0e2afaea1b6a327555c3d13b",
+}
+
+
+@pytest.mark.parametrize("relative", sorted(UPSTREAM_SHA256))
+def test_benchmark_profiles_are_the_upstream_files_below_our_note(relative):
+    # Each file says it was "copied unchanged below this note": the lines after the note hash to
+    # the upstream file's digest, so no point was edited (exact: a hash has no tolerance).
+    lines = (PROFILE_ROOT / relative).read_bytes().splitlines(keepends=True)
+    note = next(i for i, line in enumerate(lines) if b"opied unchanged below this note" in line)
+    body = b"".join(lines[note + 1:])
+    assert hashlib.sha256(body).hexdigest() == UPSTREAM_SHA256[relative]
 
 
 def test_uic60_is_rail_with_crown_at_origin():

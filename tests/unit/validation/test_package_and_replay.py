@@ -12,9 +12,8 @@ import pytest
 from trainsim3d.errors import InputError
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.replay import Extension, parse_extension
-from trainsim3d.reference import shared_path
 
-SAMPLE = shared_path('measured-runs', 'sample-offset')
+SAMPLE = Path(__file__).resolve().parents[2] / "data" / "measured-runs" / "sample-offset"
 
 
 @pytest.fixture
