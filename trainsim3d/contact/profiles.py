@@ -36,7 +36,8 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.interpolate import CubicSpline
 
 from trainsim3d.errors import InputError, unknown_name_error
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import data_folders
+from trainsim3d.params.schema import Field, check_table, read_toml
 
 PROFILE_KINDS = ("wheel", "rail")
 
@@ -485,9 +486,11 @@ def profile_slope_and_curvature(profile: Profile) -> tuple[np.ndarray, np.ndarra
 # registry
 
 
-def _profile_dirs() -> dict[str, Path]:
-    return {"wheel": repo_data_dir("vehicles") / "profiles",
-            "rail": repo_data_dir("track") / "profiles"}
+def _profile_dirs() -> dict[str, tuple[Path, ...]]:
+    """The ``profiles/`` folders of wheels (``vehicles/``) and rails (``track/``) along the search
+    path of :mod:`trainsim3d.params.datapath`, first (user) folders first."""
+    return {"wheel": tuple(f / "profiles" for f in data_folders("vehicles")),
+            "rail": tuple(f / "profiles" for f in data_folders("track"))}
 
 
 _SUFFIXES = (".prw", ".prr", ".toml", ".csv", ".txt")
@@ -500,7 +503,8 @@ def available_profiles(kind: str | None = None) -> dict[str, Path]:
     ``# alias: NAME`` (tables), ``! alias: NAME`` (SIMPACK) or ``alias = "NAME"`` in ``[meta]``.
     """
     out: dict[str, Path] = {}
-    for dir_kind, folder in _profile_dirs().items():
+    folders = [(k, f) for k, dirs in _profile_dirs().items() for f in dirs]
+    for dir_kind, folder in reversed(folders):  # reversed: a user file overrides a shipped one
         if kind is not None and dir_kind != kind:
             continue
         if not folder.is_dir():
@@ -540,9 +544,11 @@ def load_profile(name_or_path: str | Path, *, kind: str | None = None,
         profile = build_profile_from_definition(path)
     else:
         if kind is None:
-            kind = "wheel" if _profile_dirs()["wheel"] in path.resolve().parents else None
-            if kind is None and _profile_dirs()["rail"] in path.resolve().parents:
-                kind = "rail"
+            parents = path.resolve().parents
+            for dir_kind, dirs in _profile_dirs().items():
+                if any(folder.resolve() in parents for folder in dirs):
+                    kind = dir_kind
+                    break
         if kind is None:
             raise InputError(f"{path}: a plain (y, z) table needs kind='wheel' or 'rail'")
         profile = read_profile_table(path, kind=kind, name=name, length_unit=length_unit)

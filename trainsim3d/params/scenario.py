@@ -3,13 +3,14 @@
 Layout::
 
     [meta]       name, source, description
-    [scenario]   route (a route name or path, see trainsim3d.track.load_route),
+    [scenario]   route (a route name such as "slope_minus12_permille" or a path, see
+                 trainsim3d.track.load_route),
                  start_km or start_m (lead vehicle's centre), start_speed_kmh, duration_s,
                  output_interval_s, grade_sampling ("length_average" | "centre"), dt_s
     [brakes]     system ("ecp" | "pneumatic"), service_propagation_mps,
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
-    [[consist]]  vehicle (name in vehicles/ or path), count, traction_group
+    [[consist]]  vehicle (a name such as "c80" or a path), count, traction_group
     [[driving]]  at_s or at_km; notch (every group) or notches = [g1, g2, ...];
                  air_brake = "release" | "service" | "emergency" | a fraction 0..1;
                  brake_pipe_reduction_kpa (service level from the reduction)
@@ -17,7 +18,8 @@ Layout::
                  no traction or dynamic brake in that interval
     [window]     kept for the 3-D stages (read there)
 
-Paths are relative to the scenario file, then to the repository root.
+Names and relative paths are found along the search path of trainsim3d.params.datapath: the
+scenario's own folder, then the folders of $TRAINSIM3D_PATH, then the shipped data.
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ from trainsim3d.errors import InputError
 from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.model import BrakeSystem, TrainModel, Zone, build_connections
 from trainsim3d.longitudinal.profile import profile_from_alignment, profile_from_gis
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import data_names, find_data_file
+from trainsim3d.params.schema import Field, check_table, read_toml
 from trainsim3d.params.vehicles import load_vehicle
 
 SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output")
@@ -100,21 +103,22 @@ class Scenario:
 
 
 def resolve_path(value: str, base: Path) -> Path:
-    """A data path relative to the scenario file, else to the repository root."""
-    candidate = (base.parent / value)
-    if candidate.exists():
-        return candidate
-    return repo_data_dir(".") / value
+    """A route named (``"slope_minus12_permille"``) or given by path in the scenario file
+    *base*, found along the search path of :mod:`trainsim3d.params.datapath` starting in the
+    scenario's folder; if none holds it, the path relative to that folder (for the error)."""
+    found = find_data_file("track", value, base=base.parent)
+    return found if found is not None else base.parent / value
 
 
 def find_scenario_file(name_or_path: str | Path) -> Path:
+    """A scenario file given by path, or by name along the search path (``scenarios/``)."""
     path = Path(name_or_path)
     if path.is_file():
         return path
-    candidate = repo_data_dir("scenarios") / f"{name_or_path}.toml"
-    if candidate.is_file():
-        return candidate
-    names = sorted(p.stem for p in repo_data_dir("scenarios").glob("*.toml"))
+    found = find_data_file("scenarios", path)
+    if found is not None:
+        return found
+    names = data_names("scenarios")
     from trainsim3d.errors import closest_name
 
     raise InputError(f"{path}: scenario file not found{closest_name(str(name_or_path), names)};"
@@ -177,8 +181,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         c = check_table(entry, CONSIST, where=f"{where} [[consist]] #{i}")
         name = c["vehicle"]
         if name not in cache:
-            vehicle_ref = name if not name.endswith(".toml") else str(resolve_path(name, path))
-            cache[name] = load_vehicle(vehicle_ref)
+            cache[name] = load_vehicle(name, base=path.parent)
         spec = cache[name]
         from dataclasses import replace
 

@@ -22,11 +22,6 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
-def repo_data_dir(name: str) -> Path:
-    """Path of a data folder (``vehicles``, ``track``, ``scenarios``) of the checkout."""
-    return Path(__file__).resolve().parents[2] / name
-
-
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file; a missing file or a syntax error names the file (and line)."""
     path = Path(path)

@@ -31,7 +31,8 @@ from trainsim3d.forces import couplers as cp
 from trainsim3d.forces.resistance import CURVE_RESISTANCE_LAWS, curve_resistance_coefficient_n_m
 from trainsim3d.forces.resistance import tbt1407_to_abc
 from trainsim3d.longitudinal.model import BrakeSpec, TractionSpec, VehicleSpec
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import data_names, describe_search, find_data_file
+from trainsim3d.params.schema import Field, check_table, read_toml
 
 LONGITUDINAL_SECTIONS = ("meta", "vehicle", "resistance", "coupler", "brake", "traction")
 THREE_D_SECTIONS = ("body", "bogie", "side_frame", "bolster", "wheelset", "suspension",
@@ -129,20 +130,26 @@ TRACTION = (Field("notches", "int", min=1, max=100),
 
 
 def vehicle_names() -> list[str]:
-    """Names of the vehicle files shipped in ``vehicles/``."""
-    return sorted(p.stem for p in repo_data_dir("vehicles").glob("*.toml"))
+    """Names of the vehicle files in the ``vehicles/`` folders of the search path (shipped and
+    ``$TRAINSIM3D_PATH``, see :mod:`trainsim3d.params.datapath`)."""
+    return data_names("vehicles")
 
 
-def find_vehicle_file(name_or_path: str | Path) -> Path:
-    """Resolve a vehicle name (``"c80"``) or a path to its file; unknown names list the valid."""
+def find_vehicle_file(name_or_path: str | Path, *, base: str | Path | None = None) -> Path:
+    """Resolve a vehicle name (``"c80"``) or a path to its file; unknown names list the valid.
+
+    Without *base* an existing path is taken as given; otherwise, and for names, the search
+    path of :mod:`trainsim3d.params.datapath` is used, starting in the folder *base* (the
+    scenario's own folder).
+    """
     path = Path(name_or_path)
-    if path.suffix == ".toml":
-        if not path.is_file():
-            raise InputError(f"{path}: vehicle file not found")
+    if base is None and path.suffix == ".toml" and path.is_file():
         return path
-    candidate = repo_data_dir("vehicles") / f"{name_or_path}.toml"
-    if candidate.is_file():
-        return candidate
+    found = find_data_file("vehicles", path, base=base)
+    if found is not None:
+        return found
+    if path.suffix or len(path.parts) > 1:
+        raise InputError(f"{path}: vehicle file not found; searched {describe_search(base=base)}")
     names = vehicle_names()
     raise InputError(f"unknown vehicle '{name_or_path}'{closest_name(str(name_or_path), names)};"
                      f" valid: {', '.join(names)}")
@@ -232,9 +239,12 @@ def _effort_table(value, points: int, notches: int, *, where: str) -> tuple:
     return tuple(out)
 
 
-def load_vehicle(name_or_path: str | Path) -> VehicleSpec:
-    """Read, check and convert a vehicle file (see the module docstring for its layout)."""
-    path = find_vehicle_file(name_or_path)
+def load_vehicle(name_or_path: str | Path, *, base: str | Path | None = None) -> VehicleSpec:
+    """Read, check and convert a vehicle file (see the module docstring for its layout).
+
+    *name_or_path* is found as :func:`find_vehicle_file` says (*base*: the scenario's folder).
+    """
+    path = find_vehicle_file(name_or_path, base=base)
     raw = read_toml(path)
     for section in raw:
         if section not in LONGITUDINAL_SECTIONS + THREE_D_SECTIONS:

@@ -66,7 +66,8 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.errors import InputError, closest_name
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import data_folders, find_data_file
+from trainsim3d.params.schema import Field, check_table, read_toml
 from trainsim3d.track.alignment import (ELEMENT_TYPES, Alignment, ElementSpec, VerticalPoint,
                                         build_alignment)
 from trainsim3d.track.geometry import RUNOFF_SHAPES
@@ -234,27 +235,27 @@ def alignment_from_gis(features: GisFeatures, *, transition_length_m: float = 40
 
 
 def resolve_route_path(path: str | Path) -> Path:
-    """A route path as given, or a bare name looked up in the checkout's ``track/`` folder."""
+    """A route path as given, or a name or relative path looked up along the search path
+    (``$TRAINSIM3D_PATH``, then the shipped ``track/``; see :mod:`trainsim3d.params.datapath`)."""
     path = Path(path)
     if path.is_file():
         return path
-    for candidate in (repo_data_dir("track") / path, repo_data_dir("track") / f"{path}.toml"):
-        if candidate.is_file():
-            return candidate
-    return path
+    found = find_data_file("track", path)
+    return found if found is not None else path
 
 
 def load_route(path: str | Path) -> Alignment:
     """Load a route ``.toml`` file (format in this module's docstring) or a GIS ``.csv`` table.
 
-    A bare name such as ``"curve_r400_h100_l80"`` is looked up in ``track/``. Every error is an
+    A bare name such as ``"curve_r400_h100_l80"`` is looked up in the ``track/`` folders of the
+    search path (``$TRAINSIM3D_PATH``, then the shipped data). Every error is an
     :class:`~trainsim3d.errors.InputError` naming the file and the element, point or key.
     """
     path = resolve_route_path(path)
     if not path.is_file():
         names = route_names()
-        raise InputError(f"{path}: route file not found; give a path or one of the names in "
-                         f"track/{closest_name(str(path), names)}: {', '.join(names)}")
+        raise InputError(f"{path}: route file not found; give a path or one of the route "
+                         f"names{closest_name(str(path), names)}: {', '.join(names)}")
     if path.suffix.lower() == ".csv":
         return alignment_from_gis(read_gis_features(path))
     if path.suffix.lower() != ".toml":
@@ -318,9 +319,13 @@ def load_route(path: str | Path) -> Alignment:
 
 
 def route_names() -> list[str]:
-    """Names of the route files shipped in the checkout's ``track/`` folder."""
-    folder = repo_data_dir("track")
-    return sorted(p.stem for p in folder.glob("*.toml") if _is_route_file(p))
+    """Names of the route files in the ``track/`` folders of the search path (shipped and
+    ``$TRAINSIM3D_PATH``); the first file of a name along the path is the one that counts."""
+    found: dict[str, Path] = {}
+    for folder in data_folders("track"):
+        for p in sorted(folder.glob("*.toml")):
+            found.setdefault(p.stem, p)
+    return sorted(name for name, p in found.items() if _is_route_file(p))
 
 
 def _is_route_file(path: Path) -> bool:

@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.errors import InputError, unknown_name_error
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import describe_search, find_data_file
+from trainsim3d.params.schema import Field, check_table, read_toml
 
 DIRECTIONS = ("vertical", "lateral")
 
@@ -327,15 +328,19 @@ def read_track_model(path: str | Path):
 
 
 def load_track_model(name_or_path: str | Path):
-    """Track-support parameters by registered name (``track/<name>.toml``) or by file path.
+    """Track-support parameters by registered name (``track/<name>.toml`` along the search path
+    of :mod:`trainsim3d.params.datapath`) or by file path.
 
     ``"rigid"`` needs no file.
     """
     text = str(name_or_path)
     if text in TRACK_MODELS:
-        path = repo_data_dir("track") / f"{text}.toml"
-        if text == "rigid" and not path.is_file():
+        path = find_data_file("track", text)
+        if path is None and text == "rigid":
             return RigidTrack()
+        if path is None:
+            raise InputError(f"track model '{text}': {text}.toml not found; searched "
+                             f"{describe_search()}")
         return read_track_model(path)
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.is_file():

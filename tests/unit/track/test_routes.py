@@ -222,7 +222,7 @@ def test_gis_import_keeps_the_gis_curves_and_grades():
 
 
 def test_csv_loads_directly():
-    from trainsim3d.params.schema import repo_data_dir
-    route = load_route(repo_data_dir("track") / GIS_SAMPLE)
+    from trainsim3d.params.datapath import shipped_data_dir
+    route = load_route(shipped_data_dir() / "track" / GIS_SAMPLE)
     assert route.end_m == 47000.0
     assert route.curvature(600.0) == pytest.approx(-1e-3, rel=1e-14)
