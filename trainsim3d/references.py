@@ -74,7 +74,7 @@ _ENTRIES = (
         note="COALink trials (Spoornet, South Africa): the longitudinal model, the GIS and "
              "recorder formats, sampling and damping studies."),
     Reference(
-        "TRAIN_TRACK_3D_2016",
+        "TRAIN_TRACK_2016",
         "Establishment and verification of three-dimensional dynamic model for heavy-haul "
         "train-track coupled system",
         journal="Vehicle System Dynamics", volume="54", issue="11", pages="1511-1537",
@@ -82,19 +82,19 @@ _ENTRIES = (
         note="Authors not stated in the text used here. Mixed 1-D/3-D model, window-size "
              "study, Daqin 20 000 t braking test, C70 curving test."),
     Reference(
-        "PASSENGER_EMERGENCY_BRAKING",
+        "PASSENGER_BRAKING",
         "Modeling the interaction of the rolling stock and the track in the emergency braking "
         "mode of a passenger train",
         note="Journal, authors and year not stated in the text used here. Locomotive + 20 "
              "cars in Universal Mechanism: brake-block friction, resistance, braking distance."),
     Reference(
-        "CURVING_UNDER_BRAKING",
+        "CURVING_BRAKING",
         "Assessment of the curving performance of heavy haul trains under braking conditions",
         note="Journal, authors and year not stated in the text used here. 1-D train of 210 "
              "C80 + 2 HXD2 with a 3-D window of three wagons: coupler rotary stop, brake "
              "shoes, traction ratio."),
     Reference(
-        "MA_ET_AL_BAOSHEN",
+        "MA_BAOSHEN",
         "Longitudinal surge of 10000-ton heavy-haul trains on the Baoshen Railway: effects of "
         "locomotive consist and adhesion control",
         authors=("Qun Ma", "Wei Wei", "Yuan Yao", "Jiawen Sun"),
@@ -187,7 +187,23 @@ _ENTRIES = (
     Reference(
         "EN_14363", "Railway applications - Testing and simulation for the acceptance of "
         "running characteristics of railway vehicles - Running behaviour and stationary tests",
-        note="EN 14363."),
+        note="EN 14363:2016."),
+    Reference(
+        "GB_T_5599", "Specification for dynamic performance assessment and testing verification "
+        "of rolling stock", note="Chinese national standard GB/T 5599-2019 (replaced GB "
+        "5599-1985)."),
+    Reference(
+        "CFR_49_213", "Track safety standards", note="US Code of Federal Regulations, title 49, "
+        "part 213; section 213.333: automated vehicle-based inspection systems "
+        "(vehicle/track interaction limits)."),
+    Reference(
+        "NADAL_1908", "Théorie de la stabilité des locomotives, part 2: mouvement de lacet",
+        authors=("M. J. Nadal",), journal="Annales des Mines", volume="10", pages="232-255",
+        year=1908, note="The flange-climb limit."),
+    Reference(
+        "PRUDHOMME_1967", "La résistance de la voie aux efforts transversaux exercés par le "
+        "matériel roulant", authors=("A. Prud'homme",),
+        journal="Revue Générale des Chemins de Fer", year=1967, note="The track-shift limit."),
     Reference(
         "EN_13715", "Railway applications - Wheelsets and bogies - Wheels - Tread profile",
         note="EN 13715 (S1002)."),
@@ -208,7 +224,8 @@ _ENTRIES = (
     Reference(
         "AAR_MSRP", "Manual of standards and recommended practices",
         publisher="Association of American Railroads",
-        note="Wheel profiles (M-107/M-208)."),
+        note="Wheel profiles (M-107/M-208); Section C, M-1001 (freight car design), chapter XI "
+             "(wheel L/V limits over 50 ms)."),
     Reference(
         "AREMA_MRE", "Manual for railway engineering",
         publisher="American Railway Engineering and Maintenance-of-Way Association",
