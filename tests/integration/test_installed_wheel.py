@@ -110,3 +110,18 @@ def test_wheel_installed_outside_the_checkout_runs_a_scenario_by_names(tmp_path)
     assert summary["train_mass_t"] == pytest.approx(184.0 + 3 * 105.0, rel=1e-12)
     route = Path(summary["route"]).resolve()
     assert route.is_relative_to(env_dir.resolve()) and route.name == "slope_minus12_permille.toml"
+
+    # the other kinds of shipped data by name: a scenario (whose route is a relative path),
+    # profiles and a track model, all from inside the installed package
+    found = _run([str(python), "-c", (
+        "from trainsim3d.params.scenario import load_scenario\n"
+        "from trainsim3d.contact.profiles import available_profiles\n"
+        "from trainsim3d.track.support import load_track_model\n"
+        "s = load_scenario('passenger_emergency')\n"
+        "p = available_profiles()\n"
+        "load_track_model('zhai_ballasted')\n"
+        "print(s.route_path); print(p['S1002']); print(p['UIC60'])\n")],
+        cwd=work, env=env).stdout.split()
+    assert [Path(f).name for f in found] == ["level_tangent_10km.toml", "MBench_S1002_v3.prw",
+                                             "MBench_UIC60_v3.prr"]
+    assert all(Path(f).resolve().is_relative_to(env_dir.resolve()) for f in found), found
