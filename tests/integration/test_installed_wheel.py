@@ -114,7 +114,7 @@ def test_wheel_installed_outside_the_checkout_runs_a_scenario_by_names(tmp_path)
     # the other kinds of shipped data by name: a scenario (whose route is a relative path),
     # profiles and a track model, all from inside the installed package
     found = _run([str(python), "-c", (
-        "from trainsim3d.params.scenario import load_scenario\n"
+        "from trainsim3d.scenario import load_scenario\n"
         "from trainsim3d.contact.profiles import available_profiles\n"
         "from trainsim3d.track.support import load_track_model\n"
         "s = load_scenario('passenger_emergency')\n"

@@ -10,7 +10,7 @@ import pytest
 
 from trainsim3d.errors import InputError
 from trainsim3d.params.datapath import ENV_VAR, find_data_file, search_dirs, shipped_data_dir
-from trainsim3d.params.scenario import load_scenario
+from trainsim3d.scenario import load_scenario
 from trainsim3d.params.vehicles import load_vehicle, vehicle_names
 from trainsim3d.track import load_route, route_names
 
