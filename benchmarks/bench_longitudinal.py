@@ -15,7 +15,8 @@ for fewer simulated seconds (``--numpy-seconds``) and scaled linearly to the ful
 (its cost per step is constant), and the ratio.
 
 :func:`numpy_reference_run` is the slow plain reference of the compiled kernel
-(DESIGN.md convention 8): vectorised over vehicles with a Python loop over steps, written from
+(every fast path is tested against a slow
+plain one): vectorised over vehicles with a Python loop over steps, written from
 the equations (kernel module docstring, ``forces.couplers``), not by calling the compiled
 code. ``tests/unit/longitudinal/test_kernel_reference.py`` checks both agree on a small case.
 """
@@ -39,7 +40,7 @@ from trainsim3d.units import G_MPS2
 # ---- the train ------------------------------------------------------------------------------
 
 MT2_STROKE_PER_GEAR_M = 0.083
-MT2_SLACK_M = 0.010  # seeds/004: 10 mm coupler slack
+MT2_SLACK_M = 0.010  # MA_BAOSHEN: 10 mm coupler slack
 
 
 def mt2_connection_row(*, slack_m: float = MT2_SLACK_M, stop_stiffness_n_per_m: float = 2e8
@@ -91,10 +92,14 @@ def benchmark_train(coupler: str = "mt2_friction", *, n_wagons: int = 204,
                     n_locos: int = 2) -> TrainModel:
     """2 HXD-type locomotives (200 t twin units, 760 kN, 9.6 MW) + C80-type wagons (100 t).
 
-    Wagons: TB/T 1407 loaded-freight resistance (REFERENCES section 5), 600/R curve
+    Wagons: TB/T 1407 loaded-freight resistance (TBT_1407), 600/R curve
     resistance, 100 kN air brake. Locomotive-locomotive connections are ``linear_slack``
     (k 100 MN/m, d 1 MN s/m, 20 mm slack); a locomotive-wagon connection takes the wagon's
     gear (``connection_params``).
+
+    References
+    ----------
+    TBT_1407
     """
     loco_row = linear_slack_row(stiffness_n_per_m=1e8, damping_ns_per_m=1e6, slack_m=0.02)
     if coupler == "mt2_friction":
@@ -169,8 +174,14 @@ def _table(params, n_idx, x_off, f_off, x):
 
 
 def numpy_coupler_forces(params, state, gap, rate_gap):
-    """``linear_slack`` and ``mt2_friction`` laws for all rows (seeds/000 eq. 1, seeds/004
-    eqs. 9-16), state rows updated in place. Tension positive."""
+    """``linear_slack`` and ``mt2_friction`` laws for all rows (CHOU_XIA_2007 eq. 1, MA_BAOSHEN
+    eqs. 9-16), state rows updated in place. Tension positive.
+
+    References
+    ----------
+    CHOU_XIA_2007
+    MA_BAOSHEN
+    """
     model = params[:, cp.P_MODEL]
     half = 0.5 * params[:, cp.P_SLACK]
     e = np.where(gap > half, gap - half, np.where(gap < -half, gap + half, 0.0))

@@ -39,6 +39,10 @@ damping is 1e-2 k; ``coupler_damping`` extension scales it; "0" is 1e-8 k, the e
 needs a positive scale). The jitter of the in-train force is the RMS over all couplers of
 the force minus its 2 s moving average (the high-pass part), and the number of sign changes
 of that high-pass part per coupler and second.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from __future__ import annotations

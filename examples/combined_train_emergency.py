@@ -1,5 +1,5 @@
-"""seeds/001 section 6.1 (Figure 20a): maximum coupler force along the 20 000 t combined train
-(4 x (SS4 + 51 C80)) in emergency braking from 75 km/h on -12 permille.
+"""TRAIN_TRACK_2016 section 6.1 (Figure 20a): maximum coupler force along the 20 000 t combined
+train (4 x (SS4 + 51 C80)) in emergency braking from 75 km/h on -12 permille.
 
 Run as ``.venv/bin/python examples/combined_train_emergency.py``.
 
@@ -30,6 +30,10 @@ the largest value to group 2. Group 4's maximum (346 kN) is the compression the 
 of the last locomotive held before the application. Published delays of radio distributed-power
 links are of the order of one to a few seconds; 2 s is our assumption, not a number from the
 paper. The values depend on the machine only through round-off (chaos); the ordering does not.
+
+References
+----------
+TRAIN_TRACK_2016
 """
 
 from __future__ import annotations

@@ -153,6 +153,13 @@ _ENTRIES = (
     Reference(
         "GARG_DUKKIPATI_1984", "Dynamics of railway vehicle systems",
         authors=("V. K. Garg", "R. V. Dukkipati"), publisher="Academic Press", year=1984),
+    Reference(
+        "JOHNSON_1985", "Contact mechanics", authors=("K. L. Johnson",),
+        publisher="Cambridge University Press", year=1985),
+    Reference(
+        "ZHAI_WANG_CAI_2009", "Fundamentals of vehicle-track coupled dynamics",
+        authors=("W. M. Zhai", "K. Y. Wang", "C. B. Cai"), journal="Vehicle System Dynamics",
+        volume="47", pages="1349-1376", year=2009),
     # ---- track --------------------------------------------------------------------------------
     Reference(
         "ZHAI_WANG_LIN_2004", "Modelling and experiment of railway ballast vibrations",
@@ -230,6 +237,15 @@ _ENTRIES = (
         "AREMA_MRE", "Manual for railway engineering",
         publisher="American Railway Engineering and Maintenance-of-Way Association",
         note="Rail sections (136RE)."),
+)
+
+
+_ENTRIES += (
+    # ---- statistics -------------------------------------------------------------------------
+    Reference(
+        "CLOPPER_PEARSON_1934", "The use of confidence or fiducial limits illustrated in the "
+        "case of the binomial", authors=("C. J. Clopper", "E. S. Pearson"), journal="Biometrika",
+        volume="26", issue="4", pages="404-413", year=1934),
 )
 
 

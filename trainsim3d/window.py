@@ -19,8 +19,7 @@ The time span: ``lead_in_s`` before the time of the peak (so the 3-D vehicles se
 
 References
 ----------
-Establishment and verification of three-dimensional dynamic model for heavy-haul train-track
-coupled system. Vehicle System Dynamics 54(11), 1511-1537 (2016), sections 5.2-5.3.
+TRAIN_TRACK_2016, sections 5.2-5.3.
 """
 
 from __future__ import annotations

@@ -1,5 +1,10 @@
 """Fast, reduced run of examples/chou_xia_sampling_damping.py: the direction of the two
-findings of Chou & Xia 2007 (seeds/000 sections 3.5-3.6) on the sample measured run."""
+findings of CHOU_XIA_2007 (sections 3.5-3.6) on the sample measured run.
+
+References
+----------
+CHOU_XIA_2007
+"""
 
 from __future__ import annotations
 
@@ -40,9 +45,14 @@ def test_damping_below_one_percent_of_k_makes_forces_jitter():
 
 
 def test_discrete_time_model_sampling_finding():
-    """seeds/000 section 3.5 with a discrete-time model advanced once per t_s: the speed is
+    """CHOU_XIA_2007 section 3.5 with a discrete-time model advanced once per t_s: the speed is
     insensitive to t_s, the in-train force is not, and 1 s departs from the record far more
-    than 0.5 s does. Against the record, not against the model itself."""
+    than 0.5 s does. Against the record, not against the model itself.
+
+    References
+    ----------
+    CHOU_XIA_2007
+    """
     run = ex.load_measured_run(ex.SAMPLE)
     model, events = ex.build_replay_model(run, [ex.OFFSET])
     rows, engine = ex.discrete_sampling_study(run, model, events, ex._start(run),

@@ -8,6 +8,10 @@ and (b) the nonlinear Klingel motion integrated in time for the real S1002/UIC60
 Delta-r functions of our geometry. Tolerance 0.005: far inside EN 15302 Annex F's
 +-min(0.05, 0.5 gamma_e) (read, see test_contact_en15302.py), about twice what the two methods
 differ by here (0.0015 at 3 mm and 0.0027 at 2 mm for S1002/UIC60).
+
+References
+----------
+EN_15302
 """
 
 import numpy as np

@@ -35,6 +35,10 @@ Two levels, as the standard's benchmark:
    The asymmetric cases measured the same way: E5 0.040, E6 0.045, E8 0.071, E9 0.099 mm
    (E9: dr(0) = -0.187 against -0.182 mm); E7 and E3 (wheel H) differ by up to 2.3 mm only at
    the contact jump, whose position differs by < 0.1 mm (see SENSITIVE below).
+
+References
+----------
+EN_15302
 """
 
 import dataclasses

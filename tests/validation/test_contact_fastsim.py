@@ -1,9 +1,13 @@
-"""FASTSIM on CONTACT's FASTSIM case (REFERENCES section 2).
+"""FASTSIM on CONTACT's FASTSIM case (VOLLEBREGT_CONTACT).
 
 a = 8 mm, b = 4 mm, FN 82 kN, G 82 GPa, nu 0.28, mu 0.3, eta = -6.25e-4, spin 6.25e-4 /mm.
 CONTACT exact: FY -14.94 kN, MZ -48.21 N m; CONTACT FASTSIM (elliptic bound, 40x40 elements):
 FY -14.80 kN, MZ -48.29 N m. Measured here (40 x 40): FY -14.54 kN, MZ -48.35 N m, i.e.
 1.8 % and 0.1 % from CONTACT's FASTSIM and 2.7 % / 0.3 % from the exact theory.
+
+References
+----------
+VOLLEBREGT_CONTACT
 """
 
 import pytest

@@ -18,6 +18,11 @@ With the former 2-D search (contact points at zero yaw, ``yaw_in_contact_search=
 flange FY was within 233 N and FX within 245 N, the left wheel within 90 N: taking the yaw
 (up to 24 mrad here) into the search moves the flange contact 12-17 mm ahead of the axle and
 changes these forces by up to 500 N, within the tolerances below either way.
+
+References
+----------
+MANCHESTER_CONTACT_BENCHMARK
+VOLLEBREGT_CONTACT
 """
 
 import csv

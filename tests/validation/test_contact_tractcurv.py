@@ -23,6 +23,10 @@ Reading: without a reduction of the initial slope (CONTACT's interface layer, Po
 the laws overestimate the falling-friction curve at small creepage by up to 60 % of mu Q; at
 large creepage, where sliding dominates, they agree within 7-9 %. Polach's two reduction factors
 reproduce the whole curve once calibrated (which is how Polach's method is meant to be used).
+
+References
+----------
+VOLLEBREGT_CONTACT
 """
 
 import csv
@@ -65,7 +69,7 @@ def _errors(law, series, mu_ref, mask=None, **kw):
 
 
 def test_saturation_equals_mu_q():
-    # REFERENCES: saturation at 35.21 kN = mu Q; the data's plateau must equal it (to 4 digits)
+    # CONTACT case: saturation at 35.21 kN = mu Q; the data's plateau must equal it (to 4 digits)
     xi, ref = _series()[1]
     assert ref[-1] == pytest.approx(-0.33 * FN, rel=1e-3)
     a, b = _ellipse()

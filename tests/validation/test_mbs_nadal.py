@@ -8,6 +8,11 @@ contact angle on the climbing path and ``mu`` the friction on the gauge face, wh
 enough for the lateral creep force to saturate (about 10 mrad and more). At smaller angles of
 attack the creep force is not saturated and a higher ``Y/Q`` is needed (the known trend behind
 angle-of-attack-dependent climb limits, same handbook chapter [recalled]).
+
+References
+----------
+NADAL_1908
+IWNICKI_2006
 """
 
 from __future__ import annotations

@@ -1,10 +1,16 @@
-"""Published longitudinal results reproduced in kind (REFERENCES section 1).
+"""Published longitudinal results reproduced in kind.
 
-* seeds/004 Table 2: maximum coupler force at the rear of the first wagon under constant
+* MA_BAOSHEN Table 2: maximum coupler force at the rear of the first wagon under constant
   tractive effort per locomotive, 2+0 1338.5 kN < 3+0 2152.6 kN < 4+0 3040.2 kN.
-* seeds/002: emergency braking distance of the passenger train, 583 m.
-* seeds/001 Figure 20(a): in emergency braking of the 20 000 t combined train from 75 km/h on
+* PASSENGER_BRAKING: emergency braking distance of the passenger train, 583 m.
+* TRAIN_TRACK_2016 Figure 20(a): in emergency braking of the 20 000 t combined train from 75 km/h on
   -12 permille, the maximum coupler force falls from the front towards the tail.
+
+References
+----------
+MA_BAOSHEN
+PASSENGER_BRAKING
+TRAIN_TRACK_2016
 """
 
 import importlib.util
@@ -29,12 +35,16 @@ TABLE2_KN = {2: 1338.5, 3: 2152.6, 4: 3040.2}
 def _surge_case(units: int, *, per_unit_n: float = 500e3, speed_mps: float = 60 / 3.6):
     """108 C80 (MT-2 gears) behind ``units`` two-section locomotives of 2 x 250 kN each.
 
-    As in seeds/004 section 5.3.1 the running resistance is scaled so that the total effort
+    As in MA_BAOSHEN section 5.3.1 the running resistance is scaled so that the total effort
     balances it at 60 km/h, and the train starts at 60 km/h. The paper excites the train with
     sanding steps of the wheel-rail friction through a locomotive multibody model; a wagon-only
     longitudinal model cannot carry that, so the excitation here is its effect on the effort:
     full effort from unstretched couplers at t = 0, a dip to 40 % for 4 s at t = 40 s (an
     adhesion loss) and the recovery.
+
+    References
+    ----------
+    MA_BAOSHEN
     """
     loco = load_vehicle("hxd1")
     wagon = load_vehicle("c80")
@@ -78,7 +88,7 @@ def test_seeds002_passenger_emergency_braking_distance():
     assert result.speed_mps[-1, 0] == 0.0  # stopped, and held at rest (stick at standstill)
     applied = np.searchsorted(result.t_s, 2.0)
     distance = result.position_m[-1, 0] - result.position_m[applied, 0]
-    # published 583 m (Universal Mechanism model). Our coach brake uses seeds/002 eqs. 13-14
+    # published 583 m (Universal Mechanism model). Our coach brake uses PASSENGER_BRAKING eqs. 13-14
     # with its i, eta, S and spring values but an assumed cylinder pressure (0.40 MPa) and
     # block count (16) that the paper does not give: +-15 % covers a +-0.05 MPa pressure range.
     assert distance == pytest.approx(583.0, rel=0.15)

@@ -1,9 +1,13 @@
-"""Replay of the disclosed sample measured run (REFERENCES section 1, seeds/000 section 3.4).
+"""Replay of the disclosed sample measured run (CHOU_XIA_2007 section 3.4).
 
 Chou & Xia found that the handwritten control log lagged the record by 1.5 km and that
 compensating that offset fixed most of the error. The sample package reproduces that case:
 replaying it with the offset compensated must reproduce the record (speed RMSE below 0.5 km/h,
 the record's noise being about 0.15 km/h), replaying it naively must not.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from pathlib import Path

@@ -1,4 +1,10 @@
-"""Route geometry against the published formulas: REFERENCES.md section 4 and seeds/001 §4.4."""
+"""Route geometry against the published formulas: the standard clothoid series and TRAIN_TRACK_2016
+§4.4.
+
+References
+----------
+TRAIN_TRACK_2016
+"""
 
 import numpy as np
 import pytest
@@ -7,7 +13,7 @@ from trainsim3d.track import load_route
 
 
 def test_r400_transition_follows_the_standard_clothoid():
-    """REFERENCES.md s.4: curvature s/(R L); x = s - s^5/(40 A^4), y = s^3/(6 A^2) - s^7/(336 A^6)."""
+    """Clothoid series: curvature s/(R L); x = s - s^5/(40 A^4), y = s^3/(6 A^2) - s^7/(336 A^6)."""
     route = load_route("curve_r400_h100_l80")
     radius, length = 400.0, 80.0
     a2 = radius * length
@@ -21,13 +27,18 @@ def test_r400_transition_follows_the_standard_clothoid():
     assert np.allclose(xyz[:, 0] - xyz[0, 0], x_ref, atol=4e-5)
     assert np.allclose(xyz[:, 1] - xyz[0, 1], y_ref, atol=2e-7)
     assert np.allclose(route.curvature(start + s), s / (radius * length), atol=1e-16)
-    # linear superelevation run-off: cant proportional to curvature (seeds/001 s.4.4)
+    # linear superelevation run-off: cant proportional to curvature (TRAIN_TRACK_2016 s.4.4)
     assert np.allclose(route.cant(start + s), 0.1 * s / length, atol=1e-15)
 
 
 def test_deflection_angles_of_seeds001():
-    """seeds/001 s.4.4: each transition turns the track by theta_tc = l_h / (2R); the circular
-    curve by theta_cc = l_c / R; the exit transition continues from the rotated frame."""
+    """TRAIN_TRACK_2016 s.4.4: each transition turns the track by theta_tc = l_h / (2R); the
+    circular curve by theta_cc = l_c / R; the exit transition continues from the rotated frame.
+
+    References
+    ----------
+    TRAIN_TRACK_2016
+    """
     route = load_route("curve_r400_h100_l80")
     starts = route.element_start_m
     theta_tc = 80.0 / (2 * 400.0)

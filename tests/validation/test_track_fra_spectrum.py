@@ -1,8 +1,12 @@
-"""FRA irregularity realisations against the FRA spectrum (REFERENCES.md section 4).
+"""FRA irregularity realisations against the FRA spectrum (FRA_SPECTRA).
 
 The vertical-profile spectrum S = k Av Oc^2 / (O^2 (O^2 + Oc^2)), k = 0.25, Oc = 0.8245 rad/m,
 Av per class [read] is written out here independently of the package; the alignment and cross-
 level coefficients are the package's [recalled] table, checked through its own formula.
+
+References
+----------
+FRA_SPECTRA
 """
 
 import numpy as np
@@ -12,7 +16,7 @@ from scipy.signal import welch
 
 from trainsim3d.track.irregularity import COMPONENTS, fra_band_variance, fra_irregularity, fra_psd
 
-AV_CM2 = {1: 1.2107, 2: 1.0181, 3: 0.6816, 4: 0.5376, 5: 0.2095, 6: 0.0339}  # REFERENCES.md s.4
+AV_CM2 = {1: 1.2107, 2: 1.0181, 3: 0.6816, 4: 0.5376, 5: 0.2095, 6: 0.0339}  # FRA_SPECTRA
 
 
 def reference_vertical_psd(omega, track_class):

@@ -18,8 +18,7 @@ where the exact guarantee matters.
 
 References
 ----------
-Clopper, C. J. and Pearson, E. S., "The use of confidence or fiducial limits illustrated in the
-case of the binomial", Biometrika 26(4), 404-413, 1934.
+CLOPPER_PEARSON_1934
 """
 
 from __future__ import annotations

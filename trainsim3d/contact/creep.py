@@ -27,11 +27,21 @@ Laws (select by name in :func:`creep_forces` or pass a callable with the same ke
     Polach's method (VSD Suppl. 33 (1999) 728-739; Wear 258 (2005) 992-1000):
     ``F = 2 mu N / pi [kA eps/(1 + (kA eps)^2) + atan(kS eps)]``,
     ``eps = (2/3) C pi a^2 b s / (mu N)``, spin lateral force with ``K_M``, and friction
-    ``mu = mu0 [(1 - A) exp(-B w) + A]`` with ``w`` the slip velocity (``seeds/004`` eqs. 17-18).
+    ``mu = mu0 [(1 - A) exp(-B w) + A]`` with ``w`` the slip velocity (MA_BAOSHEN eqs. 17-18).
 ``falling_friction``
     Shen-Hedrick-Elkins with friction falling with the slip velocity,
-    ``mu = mu_s [(1 - A) exp(-B w) + A]`` (``A = mu_kin / mu_s``), as ``seeds/001`` section 4.1
+    ``mu = mu_s [(1 - A) exp(-B w) + A]`` (``A = mu_kin / mu_s``), as TRAIN_TRACK_2016 section 4.1
     eq. (2) does (there ``mu_s`` 0.45 dry, 0.25 wet).
+
+References
+----------
+KALKER_1990
+SHEN_HEDRICK_ELKINS_1983
+KALKER_1982
+POLACH_1999
+POLACH_2005
+MA_BAOSHEN
+TRAIN_TRACK_2016
 """
 
 from __future__ import annotations
@@ -88,6 +98,10 @@ def _asymptotes(g: np.ndarray, nu: float, side: np.ndarray) -> np.ndarray:
     b/a = g -> 0, L = ln(16/g^2): C11 = 2 pi / ((L - 2 nu) g) [1 + (3 - ln 4)/(L - 2 nu)],
     C22 = 2 pi / g [1 + (1 - nu)(3 - ln 4)/((1 - nu) L + 2 nu)] / ((1 - nu) L + 2 nu),
     C23 = 2 pi / (3 g^1.5 ((1 - nu) L - 2 + 4 nu)).
+
+    References
+    ----------
+    KALKER_1990
     """
     out = np.empty(g.shape + (3,))
     narrow = side == 0
@@ -123,6 +137,10 @@ def kalker_coefficients(a_over_b: np.ndarray | float, poisson: float = 0.28
     Kalker 1990, *Three-dimensional elastic bodies in rolling contact*, Table E.3: linear
     interpolation in ``g = min(a/b, b/a)`` between the table rows (g = 0.1 ... 1), quadratic
     Lagrange interpolation over nu = 0, 0.25, 0.5, and Kalker's asymptotes below g = 0.1.
+
+    References
+    ----------
+    KALKER_1990
     """
     if not 0.0 <= poisson <= 0.5:
         raise InputError(f"kalker_coefficients: poisson must be in [0, 0.5], got {poisson!r}")
@@ -190,11 +208,17 @@ def check_contact_inputs(*, normal_force_n, a_m, b_m, friction, shear_modulus_pa
 
 def friction_falling_with_slip(static_friction, slip_velocity_mps, *, kinetic_ratio: float,
                                decay_s_per_m: float) -> np.ndarray:
-    """``mu = mu_s [(1 - A) exp(-B w) + A]`` (Polach, Wear 258 (2005) eq. 15; seeds/004 eq. 17).
+    """``mu = mu_s [(1 - A) exp(-B w) + A]`` (Polach, Wear 258 (2005) eq. 15; MA_BAOSHEN eq. 17).
 
     ``A = mu_inf / mu_s`` (``kinetic_ratio``), ``B`` (``decay_s_per_m``), ``w`` the magnitude of
     the slip velocity (m/s). With ``A = mu_kin / mu_s`` this is the exponential law
-    ``mu = mu_kin + (mu_s - mu_kin) exp(-B w)`` of seeds/001 eq. (2).
+    ``mu = mu_kin + (mu_s - mu_kin) exp(-B w)`` of TRAIN_TRACK_2016 eq. (2).
+
+    References
+    ----------
+    POLACH_2005
+    MA_BAOSHEN
+    TRAIN_TRACK_2016
     """
     if not 0.0 < kinetic_ratio <= 1.0:
         raise InputError(f"falling friction: kinetic_ratio A must be in (0, 1], got "
@@ -242,7 +266,12 @@ def kalker_linear(*, normal_force_n, creepage_x, creepage_y, spin_per_m, a_m, b_
 
 
 def _she_factor(resultant, limit):
-    """Shen-Hedrick-Elkins reduction ``F'/F`` for a linear resultant F and limit mu N."""
+    """Shen-Hedrick-Elkins reduction ``F'/F`` for a linear resultant F and limit mu N.
+
+    References
+    ----------
+    SHEN_HEDRICK_ELKINS_1983
+    """
     with np.errstate(invalid="ignore", divide="ignore"):
         u = resultant / limit
         sat = np.where(u < 3.0, u - u * u / 3.0 + u ** 3 / 27.0, 1.0)
@@ -252,7 +281,12 @@ def _she_factor(resultant, limit):
 
 def shen_hedrick_elkins(*, normal_force_n, creepage_x, creepage_y, spin_per_m, a_m, b_m,
                         friction, shear_modulus_pa, poisson, **_ignored):
-    """Shen-Hedrick-Elkins saturation of Kalker's linear forces (VSD 12, 1983)."""
+    """Shen-Hedrick-Elkins saturation of Kalker's linear forces (VSD 12, 1983).
+
+    References
+    ----------
+    SHEN_HEDRICK_ELKINS_1983
+    """
     fx, fy, mz = kalker_linear(normal_force_n=normal_force_n, creepage_x=creepage_x,
                                creepage_y=creepage_y, spin_per_m=spin_per_m, a_m=a_m, b_m=b_m,
                                friction=friction, shear_modulus_pa=shear_modulus_pa,
@@ -265,11 +299,18 @@ def shen_hedrick_elkins(*, normal_force_n, creepage_x, creepage_y, spin_per_m, a
 def falling_friction(*, normal_force_n, creepage_x, creepage_y, spin_per_m, a_m, b_m, friction,
                      shear_modulus_pa, poisson, speed_mps=None, kinetic_ratio: float = 0.4,
                      decay_s_per_m: float = 0.6, **_ignored):
-    """Shen-Hedrick-Elkins with friction falling with slip velocity (seeds/001 section 4.1).
+    """Shen-Hedrick-Elkins with friction falling with slip velocity (TRAIN_TRACK_2016 section 4.1).
 
     ``friction`` is the static value mu_s; the slip velocity is ``w = V sqrt(xi^2 + eta^2)``.
-    Defaults A = 0.4, B = 0.6 s/m are Polach's dry-rail values (REFERENCES section 2,
-    marked there as recalled); seeds/001 gives mu_s 0.45 dry and 0.25 wet but not A and B.
+    Defaults A = 0.4, B = 0.6 s/m are Polach's dry-rail values (POLACH_2005;
+    recalled, not checked against the paper); TRAIN_TRACK_2016 gives mu_s 0.45 dry and 0.25 wet but
+    not A and B.
+
+    References
+    ----------
+    SHEN_HEDRICK_ELKINS_1983
+    TRAIN_TRACK_2016
+    POLACH_2005
     """
     speed = _need_speed(speed_mps, "falling_friction")
     slip = speed * np.hypot(creepage_x, creepage_y)
@@ -303,6 +344,11 @@ def polach(*, normal_force_n, creepage_x, creepage_y, spin_per_m, a_m, b_m, fric
     ``A < 1``). ``kA = kS = 1``, ``A = 1`` is the original 1999 method. ``Mz`` is the linear
     moment scaled by the ratio of Polach's to Kalker's resultant force (an approximation:
     Polach gives no spin moment).
+
+    References
+    ----------
+    POLACH_1999
+    POLACH_2005
     """
     n = np.asarray(normal_force_n, float)
     a, b = np.asarray(a_m, float), np.asarray(b_m, float)

@@ -65,6 +65,13 @@ other body), and the lead ``x_c``. The contact angle is that of the rail normal 
 cross-section, exact with yaw; the curvatures are those of the profiles at the contact point
 (with yaw the wheel's section changes by terms of order ``(psi tan(delta))^2``, below 1 % of
 ``A`` and ``B`` for a 75 deg flange at 25 mrad, not included).
+
+References
+----------
+VOLLEBREGT_CONTACT
+WANG_1984
+IWNICKI_2006
+SHABANA_2008
 """
 
 from __future__ import annotations
@@ -92,6 +99,11 @@ class WheelsetTrack:
     from the flange back; CONTACT's FBPOS of the benchmark).
     ``radius_left_m`` / ``radius_right_m`` give the two wheels different nominal radii (wheels
     turned to different diameters); each defaults to ``nominal_radius_m``.
+
+    References
+    ----------
+    MANCHESTER_CONTACT_BENCHMARK
+    VOLLEBREGT_CONTACT
     """
 
     nominal_radius_m: float = 0.46
@@ -314,6 +326,10 @@ class ContactGeometry:
         reference profiles reproduce within 0.1 mm this way, against 0.35 mm with roll; see
         tests/validation/test_contact_en15302.py). The reported axle height is then the mean
         of the two sides.
+
+    References
+    ----------
+    EN_15302
     """
 
     def __init__(self, wheel: Profile | str, rail: Profile | str,
@@ -589,6 +605,10 @@ def equivalent_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: np.
     least-squares fit of ``2 gamma y`` to ``dr(y)`` weighted as that motion visits ``y``
     (the linear-regression method of EN 15302). ``dr = r_right - r_left`` for a shift ``y`` to
     the right. Evaluated with 720 points in ``t`` (spectral accuracy for smooth ``dr``).
+
+    References
+    ----------
+    EN_15302
     """
     y = np.asarray(y_m, dtype=float)
     dr = np.asarray(delta_r_m, dtype=float)
@@ -612,6 +632,10 @@ def klingel_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: float,
     r_right - r_left``) from ``y = amplitude, y' = 0`` over one period, then
     ``gamma_e = (2 pi / lambda)^2 e0 r0`` (Klingel's formula inverted; EN 15302's definition of
     the equivalent conicity from the wavelength). Independent of the harmonic linearisation.
+
+    References
+    ----------
+    EN_15302
     """
     from scipy.integrate import solve_ivp
 
@@ -676,6 +700,10 @@ def en15302_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: np.nda
         turning points of every amplitude asked.
     amplitude_m : float or array
         Amplitudes (m), positive.
+
+    References
+    ----------
+    EN_15302
     """
     y = np.asarray(y_m, dtype=float)
     dr = np.asarray(delta_r_m, dtype=float)

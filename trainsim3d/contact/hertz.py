@@ -137,6 +137,10 @@ def hertz_normal_force(penetration_m: np.ndarray | float, *, stiffness: np.ndarr
     with the penetration, so the force is continuous at first contact and at separation.
     ``chi`` (s/m) relates to the coefficient of restitution ``e`` at impact speed ``v0`` by
     ``chi ≈ 3 (1 - e) / (2 v0)``.
+
+    References
+    ----------
+    HUNT_CROSSLEY_1975
     """
     delta = np.asarray(penetration_m, dtype=float)
     rate = np.asarray(penetration_rate_mps, dtype=float)

@@ -22,6 +22,10 @@ Sources:
 
 Named profiles live in ``vehicles/profiles/`` (wheels) and ``track/profiles/`` (rails); see
 :func:`available_profiles` and :func:`load_profile`.
+
+References
+----------
+VOLLEBREGT_CONTACT
 """
 
 from __future__ import annotations
@@ -163,6 +167,10 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
     1000 for mm). ``mirror.y = 1`` negates ``y``, ``mirror.z = 1`` negates ``z`` (SIMPACK
     profile file format, as read by CONTACT, Vollebregt, ``m_profile``). ``type`` 1 is a wheel,
     0 a rail; a wheel is put with its flange at negative ``y``.
+
+    References
+    ----------
+    VOLLEBREGT_CONTACT
     """
     path = Path(path)
     if not path.is_file():

@@ -23,6 +23,11 @@ Per contact patch ``i`` of a wheel (see :mod:`trainsim3d.contact.geometry`):
   yaw (:meth:`ContactGeometry.solve` with ``yaw_rad``; contact locus of the yawed wheel), unless
   ``yaw_in_contact_search=False`` (the former 2-D search at zero yaw; yaw then enters only the
   creepages).
+
+References
+----------
+MANCHESTER_CONTACT_BENCHMARK
+VOLLEBREGT_CONTACT
 """
 
 from __future__ import annotations

@@ -5,4 +5,8 @@
 - :mod:`.traction`: traction and dynamic brake curves, adhesion limit
 - :mod:`.brakes`: brake-signal propagation, cylinder filling, brake-block force and friction
 - :mod:`.suspension`: three-piece bogie: friction wedge, centre plate, side bearings
+
+References
+----------
+TBT_1407
 """

@@ -15,10 +15,14 @@ BLOCK_FRICTION_LAWS = {name: code for code, name in enumerate(BLOCK_FRICTION_NAM
 
 @njit(cache=True, inline="always")
 def cast_iron_block_friction(block_force_kn, speed_kmh):
-    """Cast-iron block friction (Karwatzki), seeds/002 eq. 14.
+    """Cast-iron block friction (Karwatzki), PASSENGER_BRAKING eq. 14.
 
     ``phi = 0.6 (1.6F + 100)/(8F + 100) * (v + 100)/(5v + 100)``, F the force per block in kN,
     v in km/h.
+
+    References
+    ----------
+    PASSENGER_BRAKING
     """
     f = max(block_force_kn, 0.0)
     v = abs(speed_kmh)
@@ -27,9 +31,13 @@ def cast_iron_block_friction(block_force_kn, speed_kmh):
 
 @njit(cache=True, inline="always")
 def composite_block_friction(block_force_kn, speed_kmh):
-    """Composite block friction, seeds/002 eq. 15.
+    """Composite block friction, PASSENGER_BRAKING eq. 15.
 
     ``phi = 0.44 (F + 20)/(4F + 20) * (v + 150)/(2v + 150)``, F per block in kN, v in km/h.
+
+    References
+    ----------
+    PASSENGER_BRAKING
     """
     f = max(block_force_kn, 0.0)
     v = abs(speed_kmh)
@@ -49,9 +57,13 @@ def block_friction(law_code, block_force_kn, speed_kmh, constant_value):
 def block_force_from_cylinder_n(cylinder_pressure_pa, *, piston_area_m2, leverage_ratio,
                                  rigging_efficiency, cylinder_efficiency, release_spring_n,
                                  blocks_per_cylinder):
-    """Force pressing one block, seeds/002 eq. 13: ``i eta (p S eta_cy - F_sp) / n_k`` (N).
+    """Force pressing one block, PASSENGER_BRAKING eq. 13: ``i eta (p S eta_cy - F_sp) / n_k`` (N).
 
     Never negative: below the release-spring force the block is off the wheel.
+
+    References
+    ----------
+    PASSENGER_BRAKING
     """
     p = np.asarray(cylinder_pressure_pa, dtype=float)
     force = leverage_ratio * rigging_efficiency * (p * piston_area_m2 * cylinder_efficiency
@@ -61,10 +73,14 @@ def block_force_from_cylinder_n(cylinder_pressure_pa, *, piston_area_m2, leverag
 
 def block_force_chinese_formula_n(cylinder_pressure_pa, *, cylinder_diameter_mm, leverage_ratio,
                                   rigging_efficiency, cylinders, blocks):
-    """Brake-shoe pressure of seeds/001 eq. 4 (Chinese traction-calculation rule), in N.
+    """Brake-shoe pressure of TRAIN_TRACK_2016 eq. 4 (Chinese traction-calculation rule), in N.
 
     ``K = (pi/4) d_z^2 p_z eta_z gamma_z n_z / n_k`` with d_z in mm and p_z in kPa gives kN
     after the factor 1e-6; here inputs are converted so that the result is in newtons.
+
+    References
+    ----------
+    TRAIN_TRACK_2016
     """
     p_kpa = np.asarray(cylinder_pressure_pa, dtype=float) / 1000.0
     k_kn = (math.pi / 4.0) * cylinder_diameter_mm ** 2 * p_kpa * rigging_efficiency \
@@ -76,7 +92,11 @@ def signal_arrival_time_s(distance_from_front_m, *, propagation_speed_mps):
     """Time for the brake command to reach a vehicle: distance / propagation speed.
 
     Pneumatic brake pipe: about 280 m/s in emergency (Chou & Xia 2007 section 2.1), about
-    150-200 m/s in service (REFERENCES section 5); ECP: simultaneous (infinite speed).
+    150-200 m/s in service [recalled]; ECP: simultaneous (infinite speed).
+
+    References
+    ----------
+    CHOU_XIA_2007
     """
     if not math.isfinite(propagation_speed_mps):
         return np.zeros_like(np.asarray(distance_from_front_m, dtype=float))
@@ -89,6 +109,10 @@ def slew_toward(current, target, apply_rate_per_s, release_rate_per_s, dt_s):
 
     ECP: the command slews from 0 to 1 in ``full_application_s`` (Chou & Xia 2007, 2.1).
     Pneumatic cylinders fill at their filling rate once the signal has arrived.
+
+    References
+    ----------
+    CHOU_XIA_2007
     """
     if target > current:
         return min(target, current + apply_rate_per_s * dt_s)
@@ -107,7 +131,13 @@ def fill_toward(curve_code, current, target, apply_rate_per_s, release_rate_per_
     ``curve_code`` 0: linear at the rates (``slew_toward``: the ECP slew of Chou & Xia 2007 and
     the straight filling line of a rate-limited valve). 1: exponential, first-order lag with
     time constant ``fill_time / 3`` (the concave pressure rise of the indicator diagrams of
-    seeds/002 Fig. 11 and seeds/003 Fig. 2), integrated exactly over the step.
+    PASSENGER_BRAKING Fig. 11 and CURVING_BRAKING Fig. 2), integrated exactly over the step.
+
+    References
+    ----------
+    CHOU_XIA_2007
+    PASSENGER_BRAKING
+    CURVING_BRAKING
     """
     if curve_code == 0:
         return slew_toward(current, target, apply_rate_per_s, release_rate_per_s, dt_s)

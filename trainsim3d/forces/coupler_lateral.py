@@ -27,9 +27,8 @@ and the rear car's front draft key K2 (no relative rotation of the two heads). I
 
 References
 ----------
-Assessment of the curving performance of heavy haul trains under braking conditions, eqs. 3-4.
-Establishment and verification of three-dimensional dynamic model for heavy-haul train-track
-coupled system. Vehicle System Dynamics 54(11), 1511-1537 (2016), eqs. 6-9.
+CURVING_BRAKING, eqs. 3-4.
+TRAIN_TRACK_2016, eqs. 6-9.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 A *connection* joins two vehicles: the knuckle slack of both couplers plus the two draft gears in
 series. Its characteristic is given for the whole connection (as Chou & Xia 2007 Table 1 and
-seeds/004 give theirs). Every law works on
+MA_BAOSHEN give theirs). Every law works on
 
 - ``gap_m``: distance between the vehicle centres minus the sum of their half lengths
   (positive: stretched), and its rate ``gap_rate_mps``;
@@ -15,14 +15,14 @@ Models (registered names in ``DRAFT_GEAR_MODELS``):
 
 ``linear_slack``
     Spring-damper with slack dead band, Chou & Xia (2007) eq. 1, as fixed by the declared model
-    of ``measured-run-format.md``: ``F = k e + d de/dt`` beyond the dead band, never of the
+    of ``docs/measured-run-format.md``: ``F = k e + d de/dt`` beyond the dead band, never of the
     opposite sign to the gap.
 ``mt2_friction``
     Piecewise loading / unloading / transition hysteresis of the MT-2 friction draft gear,
-    seeds/004 eqs. 9-16, with the exponential preload ramp (eq. 10), the low-speed peak
+    MA_BAOSHEN eqs. 9-16, with the exponential preload ramp (eq. 10), the low-speed peak
     compensation (eq. 11) and the transition branch that fixes "locked unloading" (eqs. 13-14).
 ``elastomer``
-    Hysteretic switching between loading and unloading curves, seeds/004 eq. 19.
+    Hysteretic switching between loading and unloading curves, MA_BAOSHEN eq. 19.
 ``tabulated``
     Loading and unloading force-stroke tables with a steep transition line between them (the
     friction-gear model common in longitudinal train dynamics, e.g. Cole 2006, *Handbook of
@@ -33,6 +33,12 @@ All models add an end stop: beyond ``stop_deflection_m`` the gear is solid and a
 
 The functions are compiled with numba and take a parameter row and a state row (numpy arrays,
 layout below) so that the solver kernel and Python callers share one implementation.
+
+References
+----------
+CHOU_XIA_2007
+MA_BAOSHEN
+COLE_2006
 """
 
 from __future__ import annotations
@@ -92,6 +98,10 @@ def linear_slack_force_n(gap_m, gap_rate_mps, stiffness_n_per_m, damping_ns_per_
     ``F = k e + d de/dt`` with ``e = gap - sign(gap) slack/2`` beyond the dead band, 0 inside
     it, and clipped so that F never has the opposite sign to the gap (a damper cannot push a
     stretched coupler closed). Tension positive.
+
+    References
+    ----------
+    CHOU_XIA_2007
     """
     e = slack_deflection(gap_m, slack_m)
     force = stiffness_n_per_m * e + damping_ns_per_m * gap_rate_mps
@@ -116,7 +126,7 @@ def _mt2_loading_value(f0, tau, x0, lam, ve, table_force, x, rate):
 
 @njit(cache=True, inline="always")
 def mt2_loading_force(params, k, x, rate):
-    """Loading branch of the MT-2 gear, seeds/004 eqs. 9-11 (magnitude, N).
+    """Loading branch of the MT-2 gear, MA_BAOSHEN eqs. 9-11 (magnitude, N).
 
     ``F_u = F0_eff(x) + PL(x)`` where PL is the piecewise-linear loading table (eq. 9, the
     preload removed) and ``F0_eff = w (1 - exp(-tau min(x, x0)))`` ramps the preload in
@@ -124,6 +134,10 @@ def mt2_loading_force(params, k, x, rate):
     deflection rate v_e the low-speed compensation of eq. 11 is added,
     ``F_e = lambda exp(-|r/v_e|) / (1 + exp(-|r/v_e|))`` (the printed ``dx/v_e`` read as the
     deflection *rate* over v_e, the only dimensionless reading).
+
+    References
+    ----------
+    MA_BAOSHEN
     """
     table_force = table_value(params, k, P_NLOAD, P_LOAD_X, P_LOAD_F, x)
     return _mt2_loading_value(params[k, P_F0], params[k, P_TAU], params[k, P_X0],
@@ -135,12 +149,16 @@ def _hysteresis(x, rate_term, f_load, f_unl, k_t, x_prev, f_prev, dir_prev, f_m,
     """Common state machine of the friction gears (magnitude of the gear force, N).
 
     On the loading branch while deflecting further; on a reversal the force leaves the branch
-    along a steep transition line of stiffness k' starting from the reversal point (seeds/004
+    along a steep transition line of stiffness k' starting from the reversal point (MA_BAOSHEN
     eqs. 13-14), until it meets the other branch, and follows that branch afterwards. The same
     rule applies on re-loading from the unloading branch, so the force is continuous.
     ``rate_term`` is the extra transition force of eq. 14 while unloading (0 for tables).
     Scalars in and out (no arrays), so that the compiled loop over couplers does no
     reference counting: returns ``(force, mode, F_m, x_m, direction)``.
+
+    References
+    ----------
+    MA_BAOSHEN
     """
     direction = 1.0 if x > x_prev else (-1.0 if x < x_prev else dir_prev)
     f_unl = min(f_unl, f_load)
@@ -277,7 +295,7 @@ def _mt2_gear_bounded(x, rate, f_table, lower, comp_ok, f0, tau, x0, lam, ve, k_
 @njit(cache=True, inline="always")
 def _mt2_gear(x, rate, f_table, f0, tau, x0, lam, ve, k_dw, k_t, c_t, x_prev, f_prev, dir_prev,
               f_m, x_m):
-    """MT-2 gear force magnitude (seeds/004 eqs. 9-14) and its new state, scalars only.
+    """MT-2 gear force magnitude (MA_BAOSHEN eqs. 9-14) and its new state, scalars only.
 
     The same result as :func:`_mt2_loading_value` followed by :func:`_hysteresis` with
     ``f_unl = k_dw x`` and ``rate_term = c_t rate``, bit for bit, but the loading force (two
@@ -287,6 +305,10 @@ def _mt2_gear(x, rate, f_table, f0, tau, x0, lam, ve, k_dw, k_t, c_t, x_prev, f_
     for lambda >= 0; rounding is monotone, so the bound also holds for the rounded values).
     That is the common case (between the branches, or on the unloading branch).
     Returns ``(force, mode, F_m, x_m, direction)``.
+
+    References
+    ----------
+    MA_BAOSHEN
     """
     ramp = f0 > 0.0 and tau > 0.0 and x < x0
     lower = (_ramp_preload_lower(f0, tau, x0, x) if ramp else f0) + f_table
@@ -367,10 +389,14 @@ def coupler_force_n(params, state, k, gap_m, gap_rate_mps):
     """Force of coupler connection *k* (tension positive, N); updates ``state[k]`` in place.
 
     ``params`` and ``state`` are 2-D (one row per connection; pass ``row[None, :]`` and k = 0
-    for a single one). Dispatches on ``params[k, P_MODEL]``; the sign rule of seeds/004
+    for a single one). Dispatches on ``params[k, P_MODEL]``; the sign rule of MA_BAOSHEN
     eq. 16 maps the gear force magnitude to the coupler force: tension for a stretched,
     compression for a closed gap. For many connections per step call
     :func:`coupler_rows_force_n` once (this wrapper allocates three 1-element arrays).
+
+    References
+    ----------
+    MA_BAOSHEN
     """
     gap = np.empty(1)
     gap[0] = gap_m

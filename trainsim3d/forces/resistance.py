@@ -19,6 +19,10 @@ def davis_resistance_n(speed_mps, *, mass_kg, c0_n_per_kg, cv_ns_per_m_kg, ca_ns
     """Davis-form running resistance ``R = (c0 + cv*|v| + ca*v^2) * m``.
 
     Chou & Xia (2007), eq. 2, with the per-kilogram coefficients of their Table 1.
+
+    References
+    ----------
+    CHOU_XIA_2007
     """
     v = np.abs(np.asarray(speed_mps, dtype=float))
     return (c0_n_per_kg + cv_ns_per_m_kg * v + ca_ns2_per_m2_kg * v * v) * mass_kg
@@ -27,8 +31,14 @@ def davis_resistance_n(speed_mps, *, mass_kg, c0_n_per_kg, cv_ns_per_m_kg, ca_ns
 def tbt1407_resistance_n(speed_mps, *, mass_kg, a_n_per_kn, b_n_per_kn_kmh, c_n_per_kn_kmh2):
     """Unit running resistance in N per kN of weight, ``w = a + b*V + c*V^2`` (V in km/h).
 
-    TB/T 1407 form, as used in seeds/004 eqs. 6-8 (loaded C80: a 0.92, b 0.0048,
-    c 0.000125) and seeds/003 eq. 2. Returns newtons.
+    TB/T 1407 form, as used in MA_BAOSHEN eqs. 6-8 (loaded C80: a 0.92, b 0.0048,
+    c 0.000125) and CURVING_BRAKING eq. 2. Returns newtons.
+
+    References
+    ----------
+    TBT_1407
+    MA_BAOSHEN
+    CURVING_BRAKING
     """
     v_kmh = np.abs(np.asarray(speed_mps, dtype=float)) * KMH_PER_MPS
     unit_n_per_kn = a_n_per_kn + b_n_per_kn_kmh * v_kmh + c_n_per_kn_kmh2 * v_kmh * v_kmh
@@ -45,7 +55,13 @@ def grade_force_n(grade, *, mass_kg):
 
 
 def curve_resistance_600_over_r_n(curvature_per_m, *, mass_kg):
-    """Curve resistance ``600/R`` N per kN of weight (R in m); TB/T 1407, seeds/003 eq. 2."""
+    """Curve resistance ``600/R`` N per kN of weight (R in m); TB/T 1407, CURVING_BRAKING eq. 2.
+
+    References
+    ----------
+    TBT_1407
+    CURVING_BRAKING
+    """
     return 0.6 * np.abs(np.asarray(curvature_per_m, dtype=float)) * mass_kg * G_MPS2
 
 
@@ -53,6 +69,11 @@ def curve_resistance_chou_xia_n(curvature_per_m, *, mass_kg, wheelbase_m):
     """Curve resistance of Chou & Xia (2007) eq. 3: ``0.004 * D * m`` with ``D = 0.5 w / R``.
 
     Taken as printed (after Garg & Dukkipati 1984), D from the wheelbase ``w`` and radius R.
+
+    References
+    ----------
+    CHOU_XIA_2007
+    GARG_DUKKIPATI_1984
     """
     degree = 0.5 * wheelbase_m * np.abs(np.asarray(curvature_per_m, dtype=float))
     return 0.004 * degree * mass_kg

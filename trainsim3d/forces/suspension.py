@@ -44,11 +44,9 @@ Constant-contact side bearing
 
 References
 ----------
-Liu P., Wang K., Zhai W. et al., Establishment and verification of three-dimensional dynamic
-model for heavy-haul train-track coupled system, Vehicle System Dynamics 54(11), 2016,
-section 4 (three-piece bogie: side frames, bolster, wedges, side bearings).
-Curving performance of heavy haul trains under braking conditions (C80 wagons on ZK6 three-piece
-bogies in SIMPACK), section 3 (rubber pads, coil springs, friction wedges, side bearings).
+TRAIN_TRACK_2016, section 4 (three-piece bogie: side frames, bolster, wedges, side bearings).
+CURVING_BRAKING, section 3 (C80 wagons on ZK6 three-piece bogies in SIMPACK: rubber pads,
+    coil springs, friction wedges, side bearings).
 """
 
 from __future__ import annotations

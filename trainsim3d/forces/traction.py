@@ -23,8 +23,12 @@ def power_limited_traction_n(speed_mps, notch_fraction, max_force_n, max_power_w
     """Tractive effort ``(n/N) * min(F_max, P_max / max(|v|, 1 m/s))``.
 
     The usual constant-force / constant-power envelope of an electric locomotive (Chou & Xia
-    2007, Fig. 1; the declared model of ``measured-run-format.md``), scaled linearly by the notch
-    fraction ``n/N`` in [0, 1]. Returns a force along the direction of travel (N).
+    2007, Fig. 1; the declared model of ``docs/measured-run-format.md``), scaled linearly by
+    the notch fraction ``n/N`` in [0, 1]. Returns a force along the direction of travel (N).
+
+    References
+    ----------
+    CHOU_XIA_2007
     """
     if notch_fraction <= 0.0:
         return 0.0
@@ -54,13 +58,18 @@ def power_limited_dynamic_brake_n(speed_mps, notch_fraction, max_force_n, max_po
 
 @njit(cache=True, error_model="numpy")
 def notch_table_effort_n(speed_mps, notch_fraction, speeds_mps, forces_n, i, count, rows):
-    """Effort from notch-speed tables (Chou & Xia 2007, Fig. 1; seeds/001 section 4.2).
+    """Effort from notch-speed tables (Chou & Xia 2007, Fig. 1; TRAIN_TRACK_2016 section 4.2).
 
     ``forces_n[i, r, :count]`` is the effort at notch ``r + 1`` against ``speeds_mps[i,
     :count]`` (ascending; held constant beyond the ends). With ``rows == 1`` the single row is
     the full-notch curve and the effort scales with ``n/N``; with ``rows == N`` (the number of
     notches) each notch has its own curve and a fractional notch interpolates linearly between the two
     neighbouring notch curves (notch 0 giving zero). Returns a force magnitude (N).
+
+    References
+    ----------
+    CHOU_XIA_2007
+    TRAIN_TRACK_2016
     """
     if notch_fraction <= 0.0 or count == 0:
         return 0.0

@@ -7,7 +7,7 @@ It is first order, conserves the energy of the undamped coupler chain to O(dt) w
 and is stable for ``dt < 2/omega_max``; the step is chosen far below that (and below the period
 of the stiffest end stop), so the errors are controlled by the step halving tests.
 
-Stick at standstill follows seeds/004 eq. 5: the resistive forces (running and curve resistance,
+Stick at standstill follows MA_BAOSHEN eq. 5: the resistive forces (running and curve resistance,
 air brake) act against the velocity while moving; a vehicle at rest stays at rest while the
 other forces ("F_pre": couplers, traction, grade) do not exceed them; a vehicle whose velocity
 would change sign within a step is stopped at zero.
@@ -20,6 +20,10 @@ outputs and current profile segment are rows of one per-call array, so the vehic
 one base pointer instead of ~20 array arguments reloaded from the stack; the segment search
 runs only when a vehicle leaves its segment's window, the filling law only while a brake
 fraction is away from its target, and the traction work only for locomotives.
+
+References
+----------
+MA_BAOSHEN
 """
 
 from __future__ import annotations
@@ -382,7 +386,7 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
                 applied -= f_db
             elif vi < 0.0:
                 applied += f_db
-            # ---- stick-slip at standstill (seeds/004 eq. 5) ----
+            # ---- stick-slip at standstill (MA_BAOSHEN eq. 5) ----
             if vi != 0.0:
                 direction = 1.0 if vi > 0.0 else -1.0
                 v_new = vi + dt_s * (applied - direction * resist) / m

@@ -30,7 +30,12 @@ class BrakeSystem:
     radio-controlled distributed power every locomotive vents the brake pipe too, the remote
     ones ``remote_delay_s`` after the lead (radio link and valve response), so each vehicle
     receives the signal from whichever locomotive's wave reaches it first (combined trains of
-    seeds/001)."""
+    TRAIN_TRACK_2016).
+
+    References
+    ----------
+    TRAIN_TRACK_2016
+    """
 
     system: str = "ecp"
     service_speed_mps: float = math.inf
@@ -110,7 +115,7 @@ def connection_params(front: VehicleSpec, rear: VehicleSpec) -> np.ndarray:
     """Coupler row of the connection between *front* and *rear*.
 
     Same model on both sides: the mean of the two rows (for ``linear_slack`` this is the rule
-    of ``measured-run-format.md``: stiffness, damping and slack are the means). Different
+    of ``docs/measured-run-format.md``: stiffness, damping and slack are the means). Different
     models: the connection behaves as the gear of the wagon side (the softer friction gear of
     a wagon governs a locomotive-wagon connection), else the rear vehicle's.
     """

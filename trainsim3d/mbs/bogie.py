@@ -31,10 +31,9 @@ an 80 mm cant inside the 3 mm bowl clearance at about 2.5 mm/s until it rests on
 
 References
 ----------
-Liu P., Wang K., Zhai W. et al., Vehicle System Dynamics 54(11), 2016, section 4 (freight
-wagon: car body, side frames, bolsters, wheelsets). Curving performance of heavy haul trains
-under braking conditions, section 3 (C80 on ZK6 three-piece bogies: rubber pads, coil springs,
-friction wedges, side bearings).
+TRAIN_TRACK_2016, section 4 (freight wagon: car body, side frames, bolsters, wheelsets).
+CURVING_BRAKING, section 3 (C80 on ZK6 three-piece bogies: rubber pads, coil springs,
+    friction wedges, side bearings).
 """
 
 from __future__ import annotations

@@ -21,9 +21,8 @@ the right, yaw positive nose to the right, roll positive right side down, height
 
 References
 ----------
-Johnson, K. L. (1985). Contact Mechanics. Cambridge University Press, section 4.2.
-Wang Kai-wen (1984). The track of wheel contact points and the calculation of wheel/rail
-geometric contact parameters. J. Southwest Jiaotong Univ., no. 1.
+JOHNSON_1985, section 4.2.
+WANG_1984
 """
 
 from __future__ import annotations

@@ -36,8 +36,7 @@ them), so their static deflection is that of the wheel load alone:
 
 References
 ----------
-Zhai, W. M., Wang, K. Y. & Lin, J. H. (2004). Modelling and experiment of railway ballast
-vibrations. J. Sound Vib. 270, 673-683.
+ZHAI_WANG_LIN_2004
 """
 
 from __future__ import annotations

@@ -33,10 +33,9 @@ accelerations by output name (``v{V}_...``).
 
 References
 ----------
-Liu P., Wang K., Zhai W. et al., Vehicle System Dynamics 54(11), 2016, sections 4 and 4.3
-(freight wagon model; draft keys of the coupler model). Curving performance of heavy haul
-trains under braking conditions, section 3 (3-D C80 wagon: car body, bolster, side frames,
-adapters, wheelsets; side bearings).
+TRAIN_TRACK_2016, sections 4 and 4.3 (freight wagon model; draft keys of the coupler model).
+CURVING_BRAKING, section 3 (3-D C80 wagon: car body, bolster, side frames, adapters,
+    wheelsets; side bearings).
 """
 
 from __future__ import annotations

@@ -79,14 +79,11 @@ do not yet (2.2-2.9 for the contacts and track alone).
 
 References
 ----------
-Kalker, J. J. (1990). Three-dimensional elastic bodies in rolling contact. Kluwer, Table E.3.
-Shen, Z. Y., Hedrick, J. K. & Elkins, J. A. (1983). A comparison of alternative creep force
-models for rail vehicle dynamic analysis. Vehicle System Dynamics 12, 79-83.
-Hunt, K. H. & Crossley, F. R. E. (1975). Coefficient of restitution interpreted as damping in
-vibroimpact. J. Appl. Mech. 42, 440-445.
-Zhai, W. M., Wang, K. Y. & Cai, C. B. (2009). Fundamentals of vehicle-track coupled dynamics.
-Vehicle System Dynamics 47, 1349-1376 (wheel-rail normal and creep forces in a coupled
-vehicle-track model, rail velocities in the creepages) [recalled, not checked page by page].
+KALKER_1990, Table E.3.
+SHEN_HEDRICK_ELKINS_1983
+HUNT_CROSSLEY_1975
+ZHAI_WANG_CAI_2009 (wheel-rail normal and creep forces in a coupled vehicle-track model, rail
+    velocities in the creepages) [recalled, not checked page by page].
 """
 
 from __future__ import annotations
@@ -171,6 +168,10 @@ class WheelRailSettings:
     (below it the creep law acts as a stiff viscous damper). ``coupling``: :data:`COUPLINGS`.
     ``shared_connector``: on rigid track, one connector for both wheels of a wheelset (one
     Python call per evaluation instead of two); ``False`` gives one per wheel (measured).
+
+    References
+    ----------
+    HUNT_CROSSLEY_1975
     """
 
     creep_law: str = "shen_hedrick_elkins"

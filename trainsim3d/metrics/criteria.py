@@ -11,12 +11,10 @@ Registry: :data:`CRITERIA` (name -> :class:`Criterion`); :func:`evaluate` judges
 
 References
 ----------
-EN 14363:2016, Railway applications - Testing and simulation for the acceptance of running
-characteristics of railway vehicles.
-GB/T 5599-2019, Specification for dynamic performance assessment and testing verification of
-rolling stock (replaced GB 5599-1985).
-AAR Manual of Standards and Recommended Practices, Section C, M-1001, Chapter XI.
-49 CFR 213.333, Automated vehicle-based inspection systems (vehicle/track interaction limits).
+EN_14363
+GB_T_5599
+AAR_MSRP, Section C, M-1001, Chapter XI.
+CFR_49_213, section 213.333.
 """
 
 from __future__ import annotations

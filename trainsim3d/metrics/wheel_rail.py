@@ -8,15 +8,11 @@ flange against its rail matters, and :func:`derailment_coefficient` offers it (`
 
 References
 ----------
-Nadal, M. J. (1908). *Théorie de la stabilité des locomotives, Part 2: mouvement de lacet.*
-Annales des Mines 10, 232-255 (the flange-climb limit).
-Prud'homme, A. (1967). *La résistance de la voie aux efforts transversaux exercés par le
-matériel roulant.* Revue Générale des Chemins de Fer (track-shift limit).
-EN 14363:2016, *Railway applications - Testing and simulation for the acceptance of running
-characteristics of railway vehicles* (2 m sliding means of Y/Q and sum Y).
-AAR Manual of Standards and Recommended Practices, Section C, M-1001, Chapter XI (50 ms windows).
-Assessment of the curving performance of heavy haul trains under braking conditions (the
-traction ratio, its eq. 5).
+NADAL_1908 (the flange-climb limit).
+PRUDHOMME_1967 (the track-shift limit).
+EN_14363 (2 m sliding means of Y/Q and sum Y).
+AAR_MSRP, Section C, M-1001, Chapter XI (50 ms windows).
+CURVING_BRAKING, eq. 5 (the traction ratio).
 """
 
 from __future__ import annotations
@@ -67,6 +63,10 @@ def sliding_mean_distance(values, distance_m, *, window_m: float = 2.0) -> np.nd
     ``distance_m`` must be non-decreasing. The mean of the samples whose distance lies within
     ``[d - w/2, d + w/2]`` is given at each sample (the window is clipped at the record's ends).
     An infinite sample (a lifted wheel's Y/Q) makes every window that holds it infinite.
+
+    References
+    ----------
+    EN_14363
     """
     v = _as_array("values", values, allow_inf=True)
     d = _as_array("distance_m", distance_m)
@@ -91,7 +91,12 @@ def sliding_mean_distance(values, distance_m, *, window_m: float = 2.0) -> np.nd
 
 
 def sliding_mean_time(values, time_s, *, window_s: float = 0.05) -> np.ndarray:
-    """Sliding mean over a time window (AAR M-1001: 50 ms), centred, per sample."""
+    """Sliding mean over a time window (AAR M-1001: 50 ms), centred, per sample.
+
+    References
+    ----------
+    AAR_MSRP
+    """
     return sliding_mean_distance(values, time_s, window_m=window_s)
 
 
@@ -100,6 +105,10 @@ def nadal_limit(flange_angle_rad, friction) -> np.ndarray:
 
     The ratio Y/Q at which the flange contact, at angle ``g`` to the horizontal with friction
     ``mu``, is in limiting equilibrium with the wheel sliding down the flange.
+
+    References
+    ----------
+    NADAL_1908
     """
     g = _as_array("flange angle", flange_angle_rad)
     mu = _as_array("friction", friction)
@@ -117,6 +126,10 @@ def unloading_rate(q_wheel_n, q_other_wheel_n=None, *, static_load_n: float | No
     ``(Q_static - Q) / Q_static``. Otherwise the instantaneous mean of the wheelset's two wheels
     is the reference: ``(Qbar - Q)/Qbar`` with ``Qbar = (Q + Q_other)/2``. Positive means
     unloaded; 1 means lifted.
+
+    References
+    ----------
+    GB_T_5599
     """
     q = _as_array("Q", q_wheel_n)
     if static_load_n is not None:
@@ -142,6 +155,10 @@ def prudhomme_limit_n(axle_load_n, *, alpha: float = 0.85) -> np.ndarray:
     """Prud'homme's track-shift limit ``alpha (10 kN + P/3)`` for an axle load P (N).
 
     ``alpha = 1`` in the original; railways use 0.85 for freight wagons.
+
+    References
+    ----------
+    PRUDHOMME_1967
     """
     p = _as_array("axle load", axle_load_n)
     return alpha * (10e3 + p / 3.0)

@@ -10,6 +10,10 @@ lateral force on the wheel, positive left, both in the track frame). For each wh
   derailment_coefficient`), raw and as the EN 14363 2 m sliding mean where the run gives the
   travelled distance;
 * ``max_unloading_rate``: the largest ``(Qbar - Q)/Qbar`` against the wheelset's two-wheel mean.
+
+References
+----------
+EN_14363
 """
 
 from __future__ import annotations

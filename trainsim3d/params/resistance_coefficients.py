@@ -8,11 +8,11 @@ imports no force module.
 
 References
 ----------
-TB/T 1407 unit resistance ``w = a + b V + c V^2`` (N/kN, V in km/h) and the ``600/R`` curve
-law as used in "Longitudinal surge of 10000-ton heavy-haul trains on the Baoshen Railway:
-effects of locomotive consist and adhesion control", eqs. 6-8, and in "Assessment of the
-curving performance of heavy haul trains under braking conditions", eq. 2; the ``chou_xia``
-law is eq. 3 of Chou & Xia, Control Engineering Practice 15 (2007) (after Garg & Dukkipati).
+TBT_1407 (unit resistance ``w = a + b V + c V^2``, N/kN, V in km/h; the ``600/R`` curve law).
+MA_BAOSHEN, eqs. 6-8 (TB/T 1407 as used there).
+CURVING_BRAKING, eq. 2.
+CHOU_XIA_2007, eq. 3 (the ``chou_xia`` curve law).
+GARG_DUKKIPATI_1984 (the source of CHOU_XIA_2007 eq. 3).
 """
 
 from __future__ import annotations
@@ -22,7 +22,12 @@ from trainsim3d.units import G_MPS2, KMH_PER_MPS
 
 
 def tbt1407_to_abc(*, mass_kg, a_n_per_kn, b_n_per_kn_kmh, c_n_per_kn_kmh2):
-    """Convert TB/T 1407 coefficients to ``R = A + B*|v| + C*v^2`` with v in m/s (N, N s/m, ...)."""
+    """Convert TB/T 1407 coefficients to ``R = A + B*|v| + C*v^2`` with v in m/s (N, N s/m, ...).
+
+    References
+    ----------
+    TBT_1407
+    """
     weight_kn = mass_kg * G_MPS2 / 1000.0
     return (a_n_per_kn * weight_kn, b_n_per_kn_kmh * weight_kn * KMH_PER_MPS,
             c_n_per_kn_kmh2 * weight_kn * KMH_PER_MPS ** 2)

@@ -72,7 +72,12 @@ class VerticalPoint:
     """A point of gradient change (PVI) of the vertical profile.
 
     ``gradient`` (rise over run) holds from ``s_m`` on; ``radius_m`` > 0 inserts a vertical
-    curve of that radius centred on the point (seeds/001 eq. 13), 0 joins the gradients sharply.
+    curve of that radius centred on the point (TRAIN_TRACK_2016 eq. 13), 0 joins the gradients
+    sharply.
+
+    References
+    ----------
+    TRAIN_TRACK_2016
     """
 
     s_m: float

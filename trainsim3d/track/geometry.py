@@ -14,9 +14,13 @@ Conventions (binding for the whole ``trainsim3d.track`` package)
 - Gradient is ``dz/ds`` (rise over run, uphill positive in the direction of increasing ``s``).
 
 Sources: the element sequence, spiral (clothoid) transitions with linear superelevation run-off
-and the vertical curve follow Liu et al., Vehicle System Dynamics 54(11) 2016, section 4.4
-(``seeds/001``, eqs. 13-16). The clothoid is evaluated exactly with Fresnel integrals; the series
-of ``REFERENCES.md`` section 4 is its Taylor expansion and serves as a test reference only.
+and the vertical curve follow TRAIN_TRACK_2016, section 4.4, eqs. 13-16. The clothoid is
+evaluated exactly with Fresnel integrals; the standard two-term series is its Taylor expansion
+and serves as a test reference only.
+
+References
+----------
+TRAIN_TRACK_2016
 """
 
 from __future__ import annotations
@@ -76,9 +80,9 @@ def clothoid_offset(s_m, *, heading0_rad, curvature0_1pm, curvature1_1pm, length
 
     with the Fresnel integrals ``C, S`` (exact, no series). For ``k0 = 0`` this is the standard
     spiral ``x = A sqrt(pi) C(s / (A sqrt(pi))), y = A sqrt(pi) S(...)`` with ``A^2 = R L``
-    (seeds/001 eq. 14 in closed form). Curvature may change sign inside the element (a reverse
-    spiral). Elements whose heading change from the curvature variation is negligible fall back to
-    :func:`arc_offset` with the mean curvature.
+    (TRAIN_TRACK_2016 eq. 14 in closed form). Curvature may change sign inside the element (a
+    reverse spiral). Elements whose heading change from the curvature variation is negligible fall
+    back to :func:`arc_offset` with the mean curvature.
 
     Parameters
     ----------
@@ -91,6 +95,10 @@ def clothoid_offset(s_m, *, heading0_rad, curvature0_1pm, curvature1_1pm, length
     Returns
     -------
     dx_m, dy_m : ndarray
+
+    References
+    ----------
+    TRAIN_TRACK_2016
     """
     s_m, psi0, k0, k1, length = np.broadcast_arrays(
         np.asarray(s_m, dtype=float), np.asarray(heading0_rad, dtype=float),
@@ -158,7 +166,13 @@ def linear_curvature_heading(s_m, *, heading0_rad, curvature0_1pm, curvature1_1p
 # --- superelevation run-off shapes: fraction of the cant change at normalised position t ---
 
 def runoff_linear(t):
-    """Linear run-off ``f(t) = t``: cant proportional to the clothoid curvature (seeds/001 §4.4)."""
+    """Linear run-off ``f(t) = t``: cant proportional to the clothoid curvature (TRAIN_TRACK_2016
+    §4.4).
+
+    References
+    ----------
+    TRAIN_TRACK_2016
+    """
     return np.asarray(t, dtype=float)
 
 
@@ -192,10 +206,14 @@ def runoff_shape(name: str, *, where: str = "") -> Callable:
 # --- vertical profile ---
 
 def vertical_curve_tangent_length(radius_m, grade_change):
-    """Tangent length ``T = R |delta i| / 2`` of a vertical curve (seeds/001 §4.4, eq. 13).
+    """Tangent length ``T = R |delta i| / 2`` of a vertical curve (TRAIN_TRACK_2016 §4.4, eq. 13).
 
     The curve is ``2T`` long and centred on the point of gradient change; ``delta i`` is the
     change of gradient as a fraction (rise over run).
+
+    References
+    ----------
+    TRAIN_TRACK_2016
     """
     return 0.5 * np.asarray(radius_m, dtype=float) * np.abs(grade_change)
 
@@ -205,12 +223,16 @@ def parabolic_profile(s_m, *, start_m, elevation0_m, gradient0, grade_rate_1pm):
 
     ``i(s) = i0 + r (s - s0)`` and ``z(s) = z0 + i0 (s - s0) + r (s - s0)^2 / 2``, where
     ``r = -1/R`` on a convex (crest) and ``+1/R`` on a concave (sag) vertical curve of radius
-    ``R`` and ``r = 0`` on a constant gradient: eq. 13 of seeds/001 with ``x = s - s0`` (the
+    ``R`` and ``r = 0`` on a constant gradient: eq. 13 of TRAIN_TRACK_2016 with ``x = s - s0`` (the
     usual parabolic approximation of the circular vertical curve, exact to ``O(i^2)``).
 
     Returns
     -------
     elevation_m, gradient : ndarray
+
+    References
+    ----------
+    TRAIN_TRACK_2016
     """
     ds = np.asarray(s_m, dtype=float) - start_m
     return (elevation0_m + ds * (gradient0 + 0.5 * grade_rate_1pm * ds),

@@ -1,7 +1,7 @@
 """Reader for GIS track-feature tables (``track.csv`` of a measured-run package).
 
 The format is Table 3 of Chou & Xia (Control Engineering Practice 15, 2007) as fixed in
-``measured-run-format.md``: rows ``km,magnitude,type`` with feature types
+``docs/measured-run-format.md``: rows ``km,magnitude,type`` with feature types
 
 =====  ==========================  ===========================================================
 type   feature                     magnitude
@@ -16,6 +16,10 @@ type   feature                     magnitude
 
 The result is a plain description (piecewise-constant gradient and curvature by kilometre
 point) from which the 1-D profile and the 3-D alignment are both built.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from __future__ import annotations

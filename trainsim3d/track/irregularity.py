@@ -14,15 +14,20 @@ analytic :class:`LocalDefect` shapes, all superposed.
 Spectra (one-sided in the spatial angular frequency ``Omega`` (rad/m), so that the variance in a
 band is ``integral S dOmega``), FRA track classes 1-6:
 
-- vertical profile ``S = k Av Oc^2 / (O^2 (O^2 + Oc^2))`` [REFERENCES.md section 4, read],
+- vertical profile ``S = k Av Oc^2 / (O^2 (O^2 + Oc^2))`` [FRA_SPECTRA, read],
 - alignment ``S = k Aa Oc^2 / (O^2 (O^2 + Oc^2))``,
 - cross level and gauge ``S = 4 k Av Oc^2 / ((O^2 + Oc^2)(O^2 + Os^2))``,
 
-with ``k = 0.25``, ``Oc = 0.8245 rad/m`` and ``A`` in cm^2 rad/m. ``Av`` is from REFERENCES.md
-section 4; ``Aa`` and ``Os`` are the values of the American (FRA) spectra as tabulated in Zhai,
+with ``k = 0.25``, ``Oc = 0.8245 rad/m`` and ``A`` in cm^2 rad/m. ``Av`` is read from the FRA
+spectra; ``Aa`` and ``Os`` are the values of the American (FRA) spectra as tabulated in Zhai,
 *Vehicle-Track Coupled Dynamics*, Springer 2020, chapter on track irregularities [recalled: not
 checked against the primary FRA text]. Applying the cross-level form to gauge follows the same
 source's usage and is an assumption.
+
+References
+----------
+FRA_SPECTRA
+ZHAI_2020
 """
 
 from __future__ import annotations
@@ -48,7 +53,12 @@ COMPONENTS = ("vertical_profile", "alignment", "cross_level", "gauge")
 
 @dataclass(frozen=True)
 class FraClass:
-    """Coefficients of one FRA track class (``A`` in cm^2 rad/m, ``Omega`` in rad/m)."""
+    """Coefficients of one FRA track class (``A`` in cm^2 rad/m, ``Omega`` in rad/m).
+
+    References
+    ----------
+    FRA_SPECTRA
+    """
 
     av_cm2_radpm: float
     aa_cm2_radpm: float
@@ -63,7 +73,7 @@ FRA_CLASSES: dict[int, FraClass] = {
     5: FraClass(0.2095, 0.0762, 0.8209),
     6: FraClass(0.0339, 0.0339, 0.4380),
 }
-"""Av from REFERENCES.md section 4 [read]; Aa and Omega_s [recalled] (see module docstring)."""
+"""Av of the FRA spectra [read]; Aa and Omega_s [recalled] (see the module docstring)."""
 
 
 def _fra_class(track_class: int) -> FraClass:
@@ -88,6 +98,10 @@ def fra_psd(omega_radpm, *, track_class: int, component: str = "vertical_profile
         FRA class 1 (worst) to 6 (best).
     component : str
         ``"vertical_profile"``, ``"alignment"``, ``"cross_level"`` or ``"gauge"``.
+
+    References
+    ----------
+    FRA_SPECTRA
     """
     _check_component(component)
     coeffs = _fra_class(track_class)
@@ -107,6 +121,10 @@ def fra_band_variance(omega_low_radpm, omega_high_radpm, *, track_class: int,
     ``integral Oc^2 / (O^2 (O^2 + Oc^2)) dO = -1/O - atan(O/Oc)/Oc`` and, by partial fractions,
     ``integral Oc^2 / ((O^2 + Oc^2)(O^2 + Os^2)) dO
     = Oc^2 / (Os^2 - Oc^2) (atan(O/Oc)/Oc - atan(O/Os)/Os)``.
+
+    References
+    ----------
+    FRA_SPECTRA
     """
     _check_component(component)
     coeffs = _fra_class(track_class)
@@ -137,6 +155,10 @@ def spectral_realisation(variance_per_bin_m2, *, seed_sequence: np.random.SeedSe
     inverse FFT; by Parseval the mean square over the ``n`` points equals ``sum var_k``.
 
     Returns the ``n = 2 (len - 1)`` samples.
+
+    References
+    ----------
+    SHINOZUKA_JAN_1972
     """
     var = np.asarray(variance_per_bin_m2, dtype=float)
     n = 2 * (var.size - 1)
@@ -183,13 +205,24 @@ def rails_from_components(*, vertical_profile_m, cross_level_m, alignment_m, gau
 # --- local defects ---
 
 def fading_cosine(x_m, *, amplitude_m: float, length_m: float, decay_1pm2: float):
-    """Fading roughness ``a cos(2 pi x / L) / (1 + b x^2)`` of seeds/002 Figure 26 (x from centre)."""
+    """Fading roughness ``a cos(2 pi x / L) / (1 + b x^2)`` of PASSENGER_BRAKING Figure 26 (x from
+    centre).
+
+    References
+    ----------
+    PASSENGER_BRAKING
+    """
     x = np.asarray(x_m, dtype=float)
     return amplitude_m * np.cos(2.0 * np.pi * x / length_m) / (1.0 + decay_1pm2 * x * x)
 
 
 def sine_wave(x_m, *, amplitude_m: float, length_m: float):
-    """Roughness ``a sin(2 pi x / L)`` of seeds/002 Figure 27 (x from its start)."""
+    """Roughness ``a sin(2 pi x / L)`` of PASSENGER_BRAKING Figure 27 (x from its start).
+
+    References
+    ----------
+    PASSENGER_BRAKING
+    """
     return amplitude_m * np.sin(2.0 * np.pi * np.asarray(x_m, dtype=float) / length_m)
 
 
@@ -199,6 +232,10 @@ def triangular(x_m, *, amplitude_m: float, half_length_m: float):
     Its slope jumps by ``2 a / h`` at the centre: the dip angle of a dipped rail joint (the
     geometry of the dipped-joint studies of Jenkins et al., Railway Engineering Journal 1974)
     or the kink angle of a lateral misalignment.
+
+    References
+    ----------
+    JENKINS_1974
     """
     x = np.abs(np.asarray(x_m, dtype=float))
     return np.where(x <= half_length_m, amplitude_m * (1.0 - x / half_length_m), 0.0)
@@ -218,10 +255,10 @@ DEFECT_SHAPES: dict[str, DefectShape] = {
     "fading_cosine": DefectShape(
         lambda x, d: fading_cosine(x, amplitude_m=d.amplitude_m, length_m=d.length_m,
                                    decay_1pm2=d.decay_1pm2),
-        "lateral", True, "seeds/002 Figure 26, type 1"),
+        "lateral", True, "PASSENGER_BRAKING Figure 26, type 1"),
     "sine_wave": DefectShape(
         lambda x, d: sine_wave(x, amplitude_m=d.amplitude_m, length_m=d.length_m),
-        "lateral", False, "seeds/002 Figure 27, type 2"),
+        "lateral", False, "PASSENGER_BRAKING Figure 27, type 2"),
     "dipped_joint": DefectShape(
         lambda x, d: triangular(x, amplitude_m=-abs(d.amplitude_m), half_length_m=d.length_m / 2),
         "vertical", True, "V-shaped dip of depth |amplitude| over length_m"),
@@ -245,7 +282,7 @@ class LocalDefect:
     amplitude_m
         ``a`` (m); for ``dipped_joint`` the depth.
     length_m
-        ``L`` (m): wavelength of the seeds/002 shapes, total length of the V shapes.
+        ``L`` (m): wavelength of the PASSENGER_BRAKING shapes, total length of the V shapes.
     decay_1pm2
         ``b`` (1/m^2) of ``fading_cosine``.
     extent_m
@@ -254,7 +291,12 @@ class LocalDefect:
     component
         ``"vertical"`` or ``"lateral"``; default from the shape.
     rail
-        ``"left"``, ``"right"`` or ``"both"`` (the same shape on both rails, as in seeds/002).
+        ``"left"``, ``"right"`` or ``"both"`` (the same shape on both rails, as in
+        PASSENGER_BRAKING).
+
+    References
+    ----------
+    PASSENGER_BRAKING
     """
 
     shape: str
@@ -370,6 +412,10 @@ def fra_irregularity(start_m: float, end_m: float, *, track_class: int, seed: in
     square over one period equals the band variance exactly. Each component draws its phases
     from its own child of ``SeedSequence(seed)``: leaving a component out does not change the
     others. Components not listed are zero.
+
+    References
+    ----------
+    FRA_SPECTRA
     """
     if not end_m > start_m:
         raise InputError(f"irregularity range: end_m {end_m} must exceed start_m {start_m}")

@@ -56,7 +56,12 @@ def plot_route(alignment: Alignment, path: str | Path, *, spacing_m: float = 1.0
 def plot_irregularity(irregularity: TrackIrregularity, path: str | Path, *, track_class: int,
                       wavelength_min_m: float, wavelength_max_m: float,
                       segment_m: float = 1024.0) -> Path:
-    """Realisation of each component and its Welch spectrum over the FRA target, to a PNG."""
+    """Realisation of each component and its Welch spectrum over the FRA target, to a PNG.
+
+    References
+    ----------
+    FRA_SPECTRA
+    """
     plt = _pyplot()
     s = irregularity.s_m
     spacing = float(s[1] - s[0])

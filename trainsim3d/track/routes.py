@@ -5,7 +5,7 @@ Route TOML format
 ::
 
     [meta]                       # required: where the route comes from
-    source = "seeds/001 section 5.2"
+    source = "TRAIN_TRACK_2016 section 5.2"
     citation = "Liu et al., Vehicle System Dynamics 54(11), 2016"
     notes = "..."                # optional free text (assumptions)
 
@@ -46,7 +46,7 @@ Route TOML format
     gradient = "-12 permille"    # gradient from this point on
     radius_m = 10000.0           # vertical curve radius centred on the point (0: none), eq. 13
 
-A file may instead import a GIS feature table (``measured-run-format.md``)::
+A file may instead import a GIS feature table (``docs/measured-run-format.md``)::
 
     [gis]
     file = "gis/sample_offset_track.csv"   # relative to the TOML file
@@ -57,6 +57,10 @@ A file may instead import a GIS feature table (``measured-run-format.md``)::
 
 with the ``[route]`` keys ``gauge_m``, ``rail_spacing_m``, ``max_cant_m``, ``runoff`` and the
 start position and heading also valid. ``load_route("...csv")`` imports a table with the defaults.
+
+References
+----------
+TRAIN_TRACK_2016
 """
 
 from __future__ import annotations

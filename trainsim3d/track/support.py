@@ -5,16 +5,22 @@ Models are chosen by registered name (``track_model = "zhai_ballasted" | "moving
 the parameters as frozen dataclasses and the pure equations the multibody package wraps:
 
 - the layered support of one rail at one sleeper (rail - pad - sleeper - ballast - subgrade,
-  Zhai, Wang & Lin, J. Sound Vib. 270, 2004; ``REFERENCES.md`` section 4) as mass, damping and
+  ZHAI_WANG_LIN_2004) as mass, damping and
   stiffness matrices, with its static series stiffness;
 - the rail as an Euler-Bernoulli beam on the equivalent continuous (Winkler) foundation:
   static point-load deflection, equivalent stiffness and equivalent mass (Hetenyi, *Beams on
   Elastic Foundation*, 1946), used to reduce the layered track to one mass per wheel;
 - the moving-rail-mass model: one lateral and one vertical rail mass under each wheel on a
-  spring and damper to ground (the inertial-rail model of seeds/002 Table 3), with its ODE.
+  spring and damper to ground (the inertial-rail model of PASSENGER_BRAKING Table 3), with its ODE.
 
 Directions: ``"vertical"`` (down positive deflection under a downward wheel load) and
 ``"lateral"``. Exudyn is not imported here.
+
+References
+----------
+ZHAI_WANG_LIN_2004
+HETENYI_1946
+PASSENGER_BRAKING
 """
 
 from __future__ import annotations
@@ -140,6 +146,10 @@ def winkler_deflection(x_m, *, load_n: float, bending_stiffness_nm2: float,
     """Static deflection of an infinite beam on a Winkler bed under a point load at ``x = 0``.
 
     ``w(x) = P beta / (2 k_f) exp(-beta |x|) (cos beta|x| + sin beta|x|)`` (Hetenyi 1946, ch. 2).
+
+    References
+    ----------
+    HETENYI_1946
     """
     beta = winkler_beta(bending_stiffness_nm2, foundation_modulus_npm2)
     bx = beta * np.abs(np.asarray(x_m, dtype=float))
@@ -176,6 +186,10 @@ def support_chain_matrices(track: ZhaiBallastedTrack, direction: str = "vertical
     -------
     M, C, K : ndarray
         Square matrices; ``M q'' + C q' + K q = f``.
+
+    References
+    ----------
+    ZHAI_WANG_LIN_2004
     """
     _check_direction(direction)
     m_rail = track.rail_mass_per_length_kgpm * track.sleeper_spacing_m

@@ -1,1 +1,1 @@
-"""Measured runs: reading, replaying, comparing and diagnosing (see ``measured-run-format.md``)."""
+"""Measured runs: reading, replaying, comparing, diagnosing (``docs/measured-run-format.md``)."""

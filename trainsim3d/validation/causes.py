@@ -22,6 +22,10 @@ Fitting strategy (coarse to fine, since the objectives are not smooth everywhere
   explains the nominal residual (maximum-gain interval, on the fitting part only) gives the
   starting zone, refined by Nelder-Mead (``scipy.optimize.minimize``); the faulty vehicle is
   then chosen among the locomotives of the group that fits best.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from __future__ import annotations

@@ -40,6 +40,10 @@ Procedure (each step a plain function of the run and the candidates):
    the gain over the whole record, ``gain_pct = 100 (1 - sqrt(S_ext / S_base))`` with the
    chosen cause's statistic (the reduction of the RMS error; ``pointwise_gain_pct`` and
    ``jitter_gain_pct`` give both).
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from __future__ import annotations

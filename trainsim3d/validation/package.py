@@ -1,4 +1,4 @@
-"""Reader of measured-run packages, format version 1 (``measured-run-format.md``).
+"""Reader of measured-run packages, format version 1 (``docs/measured-run-format.md``).
 
 A package is a folder with ``run.toml``, ``track.csv`` (GIS features), ``controls.csv`` (the
 handwritten control log) and ``recorded.csv`` (the electronic recorder). Every defect (missing

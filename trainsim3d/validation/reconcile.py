@@ -5,6 +5,10 @@ speed. Chou & Xia (2007, section 3.3.1) reconcile the two data sets "via the com
 information found in both"; :func:`estimate_offset_km` does that automatically: the speed the
 technician wrote at control-log point ``km`` must equal the recorded speed at the true point
 ``km - offset_km``, so the offset is the shift that best matches the two speed curves.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Simulate a measured-run package with exactly the model it declares (plus extensions).
 
-The declared ("nominal") model is the one of ``measured-run-format.md``; a list of
+The declared ("nominal") model is the one of ``docs/measured-run-format.md``; a list of
 :class:`Extension` (the causes a diagnosis can name) changes it, for example
 ``Extension("input_offset", {"offset_km": 1.5})``; their registry entries
 (:mod:`trainsim3d.validation.registry`) say how each changes the model (:class:`ModelChanges`).

@@ -7,7 +7,7 @@ from trainsim3d.contact.creep import (CREEP_LAWS, KALKER_TABLE, creep_forces,
                                       friction_falling_with_slip, kalker_coefficients)
 from trainsim3d.errors import InputError
 
-# REFERENCES section 2 (Kalker 1990 Table E.3, nu = 0.25), a/b = 0.1 ... 1.0
+# KALKER_1990 Table E.3 (nu = 0.25), a/b = 0.1 ... 1.0
 C11 = [3.31, 3.37, 3.44, 3.53, 3.62, 3.72, 3.81, 3.91, 4.01, 4.12]
 C22 = [2.52, 2.63, 2.75, 2.88, 3.01, 3.14, 3.28, 3.41, 3.54, 3.67]
 C23 = [.473, .603, .715, .823, .929, 1.03, 1.14, 1.25, 1.36, 1.47]

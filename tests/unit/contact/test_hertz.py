@@ -1,4 +1,4 @@
-"""Hertz ellipse against the exact m, n values (REFERENCES section 2) and closed forms."""
+"""Hertz ellipse against the exact m, n values (complete elliptic integrals) and closed forms."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ from trainsim3d.errors import InputError
 
 
 def test_m_n_against_references_section_2():
-    # REFERENCES section 2 [derived]: theta -> m / n given to 3-4 significant digits, so the
+    # [derived, elliptic integrals]: theta -> m / n given to 3-4 significant digits, so the
     # tolerance is half a unit of the last digit given
     m, n = hertz_m_n(np.radians([30.0, 50.0, 70.0, 90.0]))
     assert m == pytest.approx([2.731, 1.754, 1.285, 1.0], abs=5e-4)

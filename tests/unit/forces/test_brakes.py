@@ -1,6 +1,10 @@
-"""Brake block friction (seeds/002 eqs. 14-15), block force (eq. 13), signal and filling.
+"""Brake block friction (PASSENGER_BRAKING eqs. 14-15), block force (eq. 13), signal and filling.
 
 Hand values worked out in the comments (rounding only: 1e-12 relative).
+
+References
+----------
+PASSENGER_BRAKING
 """
 
 from __future__ import annotations

@@ -1,10 +1,15 @@
 """Coupler connection laws (``trainsim3d.forces.couplers``) against independent references.
 
-References: the formulas of seeds/000 eq. 1 (linear spring-damper with slack, the declared
-model of measured-run-format.md), seeds/004 eqs. 9-16 (MT-2 friction gear) and eq. 19
-(elastomer), the GE standard friction gear table of REFERENCES.md section 5, and the work
+References: the formulas of CHOU_XIA_2007 eq. 1 (linear spring-damper with slack, the declared
+model of docs/measured-run-format.md), MA_BAOSHEN eqs. 9-16 (MT-2 friction gear) and eq. 19
+(elastomer), the GE standard friction gear's loading and unloading table (inch, kip), and the work
 integral of a force-deflection loop. Reference values are computed here with plain numpy from
 the printed equations, not with the library's helpers.
+
+References
+----------
+CHOU_XIA_2007
+MA_BAOSHEN
 """
 
 from __future__ import annotations
@@ -50,7 +55,7 @@ def test_linear_slack_dead_band_and_spring_damper():
     # inside the dead band |gap| <= slack/2 the force is exactly zero, whatever the rate
     for gap in (-0.5 * SLACK, -0.01, 0.0, 0.02, 0.5 * SLACK):
         assert force(row, gap, 0.3) == 0.0
-    # beyond: k (gap - sign(gap) slack/2) + d rate (seeds/000 eq. 1 with slack), exact to
+    # beyond: k (gap - sign(gap) slack/2) + d rate (CHOU_XIA_2007 eq. 1 with slack), exact to
     # rounding (1e-12 relative)
     for gap, rate in ((0.05, 0.01), (-0.06, -0.02), (0.1, -0.001), (-0.045, 0.003)):
         e = gap - math.copysign(0.5 * SLACK, gap)
@@ -106,7 +111,12 @@ def mt2_row(*, ctrans=0.0, lam=0.1e6, ve=0.01):
 
 
 def loading_branch(x):
-    """seeds/004 eqs. 9-10 by hand: exponential preload ramp plus the loading table."""
+    """MA_BAOSHEN eqs. 9-10 by hand: exponential preload ramp plus the loading table.
+
+    References
+    ----------
+    MA_BAOSHEN
+    """
     omega = F0 / (1.0 - math.exp(-TAU * X0))
     return omega * (1.0 - np.exp(-TAU * np.minimum(x, X0))) + np.interp(x, LOAD_X, LOAD_F)
 
@@ -211,7 +221,7 @@ def test_mt2_released_inside_slack_resets_state():
     np.testing.assert_array_equal(state, cp.new_state_rows(1))
 
 
-# ---- elastomer (seeds/004 eq. 19) ------------------------------------------------------------
+# ---- elastomer (MA_BAOSHEN eq. 19) ------------------------------------------------------------
 
 def elastomer_row(ev=0.05):
     row = np.zeros(cp.N_PARAMS)
@@ -244,7 +254,7 @@ def test_elastomer_eq19_branches_and_midpoint():
     assert force(row, -x, -0.2) == pytest.approx(-fu, rel=1e-12)
 
 
-# ---- tabulated friction gear: GE standard gear (REFERENCES.md section 5) ----------------------
+# ---- tabulated friction gear: GE standard gear (loading/unloading table, inch -> kip) --------
 
 GE_LOAD_IN = [0.0, 0.47, 0.74, 1.95, 4.94]
 GE_LOAD_KIP = [0.0, 0.0, 27.0, 153.0, 304.0]

@@ -1,9 +1,15 @@
 """Running, grade and curve resistance against hand computation of the printed formulas.
 
-Sources: Chou & Xia 2007 (seeds/000) eq. 2 and Table 1 (Davis form), TB/T 1407 loaded
-freight wagon 0.92 + 0.0048 V + 0.000125 V^2 N/kN (REFERENCES.md section 5, seeds/004 eq. 6),
-600/R N/kN curve resistance, seeds/000 curve resistance 0.004 D m with D = 0.5 w / R.
+Sources: CHOU_XIA_2007 eq. 2 and Table 1 (Davis form), TB/T 1407 loaded
+freight wagon 0.92 + 0.0048 V + 0.000125 V^2 N/kN (TBT_1407; MA_BAOSHEN eq. 6),
+600/R N/kN curve resistance, CHOU_XIA_2007 curve resistance 0.004 D m with D = 0.5 w / R.
 Hand values below are worked out in the comments; rounding only (1e-12 relative).
+
+References
+----------
+CHOU_XIA_2007
+TBT_1407
+MA_BAOSHEN
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ def test_tbt1407_loaded_freight_by_hand():
     a, b, c = rs.tbt1407_to_abc(mass_kg=100e3, a_n_per_kn=0.92, b_n_per_kn_kmh=0.0048,
                                 c_n_per_kn_kmh2=0.000125)
     assert a + b * v + c * v * v == pytest.approx(1626.498, rel=1e-12)
-    # seeds/004 eq. 8 (re-identified): 0.785 + 4.153e-3*60 + 1.551e-6*3600 = 1.0397... N/kN
+    # MA_BAOSHEN eq. 8 (re-identified): 0.785 + 4.153e-3*60 + 1.551e-6*3600 = 1.0397... N/kN
     r8 = rs.tbt1407_resistance_n(v, mass_kg=100e3, a_n_per_kn=0.785,
                                  b_n_per_kn_kmh=4.153e-3, c_n_per_kn_kmh2=1.551e-6)
     assert r8 == pytest.approx((0.785 + 0.24918 + 0.0055836) * 981.0, rel=1e-12)

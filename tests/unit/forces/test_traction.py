@@ -1,8 +1,12 @@
 """Traction envelope, dynamic brake and adhesion limit against the closed-form envelope.
 
 Constant force F up to the corner speed P/F, constant power P beyond (Chou & Xia 2007 Fig. 1;
-the declared model of measured-run-format.md), scaled by notch/N. HXD-type numbers
+the declared model of docs/measured-run-format.md), scaled by notch/N. HXD-type numbers
 (760 kN, 9.6 MW: corner 12.63 m/s = 45.5 km/h) are only inputs; the references are the formulas.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from __future__ import annotations

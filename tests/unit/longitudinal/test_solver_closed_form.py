@@ -198,7 +198,7 @@ def test_halving_the_step_without_slack_converges_first_order():
     model = dataclasses.replace(model, connections=conn)
     (dv1, df1), (dv2, df2) = halving(model, ENERGY_CONTROLS, 3, duration_s=360.0,
                                      start_position_m=900.0, start_speed_mps=8.0)[0]
-    # measurement noise: 0.15 km/h and 4 kN (measured-run-format.md). Speeds: a thirtieth of
+    # measurement noise: 0.15 km/h and 4 kN (docs/measured-run-format.md). Speeds: a thirtieth of
     # it at the default step (measured 0.005 km/h), and halving again halves the change
     # (first order: ratio 2, accepted 1.6-2.5)
     assert dv1 < 0.005 * 1.2

@@ -23,7 +23,7 @@ def test_required_vehicles_are_shipped_and_load():
 
 
 def test_table1_values_of_chou_xia_are_used():
-    # REFERENCES section 1, seeds/000 Table 1: 7E1 126 000 kg, 20.47 m, 380 kN, 230 kN brake.
+    # CHOU_XIA_2007 Table 1: 7E1 126 000 kg, 20.47 m, 380 kN, 230 kN brake.
     loco = load_vehicle("7e1")
     assert loco.mass_kg == 126000.0 and loco.length_m == 20.47
     assert loco.traction.max_force_n == 380e3 and loco.traction.max_dynamic_brake_n == 230e3
@@ -34,7 +34,7 @@ def test_table1_values_of_chou_xia_are_used():
 
 
 def test_tbt1407_resistance_converted_to_si():
-    # C80: 0.92 + 0.0048 V + 0.000125 V^2 N/kN (seeds/004 eq. 6); at V = 36 km/h (10 m/s):
+    # C80: 0.92 + 0.0048 V + 0.000125 V^2 N/kN (MA_BAOSHEN eq. 6); at V = 36 km/h (10 m/s):
     # w = 0.92 + 0.1728 + 0.162 = 1.2548 N/kN on 100 t * 9.81 = 981 kN -> 1230.96 N.
     c80 = load_vehicle("c80")
     v = 10.0

@@ -14,7 +14,7 @@ from trainsim3d.track.routes import load_route, route_names
 
 
 def spiral_series(s, a2, terms=6):
-    """Taylor series of the clothoid from zero curvature (REFERENCES.md section 4 gives two
+    """Taylor series of the clothoid from zero curvature (the standard series gives two
     terms of each; continued: x = sum (-1)^n s^(4n+1) / ((4n+1) (2n)! (2A^2)^(2n)), y likewise)."""
     x = sum((-1) ** n * s ** (4 * n + 1) / ((4 * n + 1) * math.factorial(2 * n) * (2 * a2) ** (2 * n))
             for n in range(terms))
@@ -34,7 +34,7 @@ def test_clothoid_end_point_and_heading_against_closed_form(radius, length):
     # six series terms: the first omitted term is below (L^2 / 2A^2)^12 L / 12! ~ 1e-12 L here
     assert x == pytest.approx(xs, abs=1e-9)
     assert y == pytest.approx(ys, abs=1e-9)
-    # REFERENCES.md section 4 two-term series: error of the order of the third term s^9/(3456 A^8)
+    # the standard two-term series: error of the order of the third term s^9/(3456 A^8)
     a2 = radius * length
     assert x == pytest.approx(length - length ** 5 / (40 * a2 ** 2), abs=2 * length ** 9 / (3456 * a2 ** 4))
     # curvature s / (R L) along the entry spiral

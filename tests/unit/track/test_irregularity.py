@@ -45,7 +45,7 @@ def test_fading_cosine_is_the_seeds002_type1_shape():
     x = np.linspace(-7.5, 7.5, 31)
     values = no_irregularity().with_defects(defect).at(500.0 + x)
     expected = a * np.cos(2 * np.pi * x / length) / (1 + b * x ** 2)
-    # lateral, same on both rails (seeds/002: both threads without shift)
+    # lateral, same on both rails (PASSENGER_BRAKING: both threads without shift)
     assert np.allclose(values.left_lateral_m, expected, atol=1e-15)
     assert np.allclose(values.right_lateral_m, expected, atol=1e-15)
     assert np.all(values.left_vertical_m == 0)

@@ -21,7 +21,7 @@ def zhai():
 
 
 def test_file_holds_the_published_vertical_parameters(zhai):
-    # REFERENCES.md section 4 [read]
+    # ZHAI_WANG_LIN_2004 [read]
     assert isinstance(zhai, ZhaiBallastedTrack)
     assert (zhai.rail_youngs_modulus_pa, zhai.rail_second_moment_vertical_m4) == (2.059e11, 3.217e-5)
     assert (zhai.pad_vertical_stiffness_npm, zhai.pad_vertical_damping_nspm) == (65e6, 75e3)
@@ -80,7 +80,8 @@ def test_reduced_model_and_its_natural_frequency(zhai):
 def test_rail_mass_ode_oscillates_at_its_natural_frequency():
     track = load_track_model("moving_rail_mass")
     assert isinstance(track, MovingRailMass)
-    assert (track.vertical_stiffness_npm, track.lateral_stiffness_npm) == (50e6, 20e6)  # seeds/002 Table 3
+    # PASSENGER_BRAKING Table 3
+    assert (track.vertical_stiffness_npm, track.lateral_stiffness_npm) == (50e6, 20e6)
     light = MovingRailMass(track.vertical_mass_kg, track.lateral_mass_kg, track.vertical_stiffness_npm,
                            0.0, track.lateral_stiffness_npm, 0.0)
     f_v = rail_mass_natural_frequency_hz(light.vertical_mass_kg, light.vertical_stiffness_npm)
