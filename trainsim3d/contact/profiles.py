@@ -37,6 +37,7 @@ from scipy.interpolate import CubicSpline
 
 from trainsim3d.errors import InputError, unknown_name_error
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.textfile import read_text
 
 PROFILE_KINDS = ("wheel", "rail")
 
@@ -170,7 +171,7 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
     rows: list[tuple[float, float]] = []
     in_points = False
     block = ""
-    for lineno, raw in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+    for lineno, raw in enumerate(read_text(path, what="profile file").splitlines(), start=1):
         line = raw.strip()
         if not line or line[0] in "!%":
             continue
@@ -258,7 +259,7 @@ def read_profile_table(path: str | Path, *, kind: str, name: str | None = None,
     ys: list[float] = []
     zs: list[float] = []
     lines: list[int] = []
-    for lineno, raw in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+    for lineno, raw in enumerate(read_text(path, what="profile file").splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -452,9 +453,9 @@ def resample_profile(profile: Profile, *, step_m: float = 1e-4,
     radii much larger than it. Use 0 for analytic or already smooth profiles.
     """
     if not step_m > 0.0:
-        raise InputError(f"resample_profile: step_m must be positive, got {step_m!r}")
+        raise InputError(f"profile resampling: step_m must be positive, got {step_m!r}")
     if smoothing_length_m < 0.0:
-        raise InputError(f"resample_profile: smoothing_length_m must be >= 0, got "
+        raise InputError(f"profile smoothing: smoothing_length_m must be >= 0, got "
                          f"{smoothing_length_m!r}")
     y0, y1 = profile.span_m
     n = int(math.floor((y1 - y0) / step_m)) + 1
@@ -528,7 +529,7 @@ def load_profile(name_or_path: str | Path, *, kind: str | None = None,
         key = text.upper()
         if key not in registry:
             what = f"{kind} profile" if kind else "profile"
-            raise unknown_name_error(what, text, registry, where="load_profile")
+            raise unknown_name_error(what, text, registry)
         path = registry[key]
         name = key
     else:

@@ -20,7 +20,6 @@ point) from which the 1-D profile and the 3-D alignment are both built.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,9 +27,13 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.errors import InputError
+from trainsim3d.params.csvfile import cell_float, cell_int, read_csv_table
 
 FEATURE_TYPES = {1: "slope", 2: "curve start", 3: "curve end", 4: "stop test start",
                  5: "stop test end", 8: "location name"}
+
+KM_MIN, KM_MAX = -1.0e4, 1.0e4
+"""Kilometre points accepted (km): longer than any railway line, short of an absurd number."""
 
 
 @dataclass(frozen=True)
@@ -80,33 +83,28 @@ def grade_from_run_per_rise(magnitude: float) -> float:
 def read_gis_features(path: str | Path) -> GisFeatures:
     """Read and check a GIS feature table; errors name the file, row and column."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
-    with path.open(newline="") as handle:
-        reader = csv.DictReader(handle)
-        header = [h.strip() for h in (reader.fieldnames or [])]
-        missing = [c for c in ("km", "magnitude", "type") if c not in header]
-        if missing:
-            raise InputError(f"{path}: missing column(s) {', '.join(missing)}; "
-                             f"expected header km,magnitude,type, got {','.join(header)}")
-        rows = [{k.strip(): (v or "").strip() for k, v in row.items() if k} for row in reader]
-    if not rows:
+    table = read_csv_table(path, expected="km,magnitude,type")
+    missing = [c for c in ("km", "magnitude", "type") if c not in table.header]
+    if missing:
+        raise InputError(f"{path}: missing column(s) {', '.join(missing)}; "
+                         f"expected header km,magnitude,type, got {','.join(table.header)}")
+    if not table.rows:
         raise InputError(f"{path}: no feature rows")
     slopes_s, slopes_g, c_start, c_end, c_rad, names, stops = [], [], [], [], [], [], []
     open_curve = None
     open_stop = None
     last_km = -math.inf
     kms = []
-    for i, row in enumerate(rows, start=2):  # row 1 is the header
-        where = f"{path}: row {i}"
-        try:
-            km = float(row["km"])
-            ftype = int(float(row["type"]))
-        except ValueError:
-            raise InputError(f"{where}: km and type must be numbers, got "
-                             f"km={row['km']!r}, type={row['type']!r}") from None
-        if not math.isfinite(km):
-            raise InputError(f"{where}: km must be finite, got {row['km']!r}")
+    for r in range(len(table.rows)):
+        where = table.where(r)
+        row = {name: table.cell(r, name) for name in ("km", "magnitude", "type")}
+        km = cell_float(row["km"], where=f"{where}, column km", what="a kilometre point")
+        ftype = cell_int(row["type"], where=f"{where}, column type",
+                         what="a feature type (whole number: "
+                              + ", ".join(f"{k} {v}" for k, v in FEATURE_TYPES.items()) + ")")
+        if not KM_MIN <= km <= KM_MAX:
+            raise InputError(f"{where}, column km: {km:g} km is out of range; expected "
+                             f"[{KM_MIN:g}, {KM_MAX:g}] km (a unit mistake?)")
         if km < last_km:
             raise InputError(f"{where}: kilometre points must not decrease "
                              f"({km} km after {last_km} km)")
@@ -119,13 +117,8 @@ def read_gis_features(path: str | Path) -> GisFeatures:
         if ftype == 8:
             names.append((s_m, row["magnitude"]))
             continue
-        try:
-            magnitude = float(row["magnitude"])
-        except ValueError:
-            raise InputError(f"{where}: magnitude of a {FEATURE_TYPES[ftype]} must be a number, "
-                             f"got {row['magnitude']!r}") from None
-        if not math.isfinite(magnitude):
-            raise InputError(f"{where}: magnitude must be finite, got {row['magnitude']!r}")
+        magnitude = cell_float(row["magnitude"], where=f"{where}, column magnitude",
+                               what=f"a number (magnitude of a {FEATURE_TYPES[ftype]})")
         if ftype == 1:
             if magnitude != 0 and abs(magnitude) < 10:
                 raise InputError(f"{where}: slope magnitude {magnitude} m per m of rise is a "

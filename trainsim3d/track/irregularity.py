@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 
 from trainsim3d.errors import InputError, unknown_name_error
-from trainsim3d.params.csvfile import read_csv_rows
+from trainsim3d.params.csvfile import cell_float, read_csv_table
 
 CM2_TO_M2 = 1e-4
 FRA_K = 0.25
@@ -415,7 +415,8 @@ def read_measured_irregularity(path: str | Path) -> TrackIrregularity:
     positive). Kilometre points must increase strictly; errors name the file, row and column.
     """
     path = Path(path)
-    header, rows = read_csv_rows(path)
+    table = read_csv_table(path)
+    header, rows = table.header, table.rows
     if "s_m" in header:
         s_col, s_factor = header.index("s_m"), 1.0
     elif "km" in header:
@@ -432,22 +433,16 @@ def read_measured_irregularity(path: str | Path) -> TrackIrregularity:
         cols.append(found[0][0])
         factors.append(found[0][1])
     data = np.empty((len(rows), 5))
-    for r, row in enumerate(rows):
+    for r in range(len(rows)):
         for j, c in enumerate([s_col] + cols):
-            try:
-                data[r, j] = float(row[c])
-            except (ValueError, IndexError):
-                raise InputError(f"{path}: row {r + 2} column {header[c]}: expected a number, "
-                                 f"got {row[c] if c < len(row) else '(missing)'!r}") from None
-            if not math.isfinite(data[r, j]):
-                raise InputError(f"{path}: row {r + 2} column {header[c]}: not finite")
+            data[r, j] = cell_float(table.cell(r, header[c]), where=table.where(r, header[c]))
     if len(rows) < 2:
         raise InputError(f"{path}: needs at least two rows of data")
     s = data[:, 0] * s_factor
     bad = np.nonzero(np.diff(s) <= 0)[0]
     if bad.size:
-        raise InputError(f"{path}: row {bad[0] + 3}: position {s[bad[0] + 1]} m does not "
-                         f"increase after {s[bad[0]]} m")
+        raise InputError(f"{path}: row {table.lines[bad[0] + 1]}: position {s[bad[0] + 1]} m "
+                         f"does not increase after {s[bad[0]]} m")
     return TrackIrregularity(s, *(data[:, j + 1] * factors[j] for j in range(4)),
                              source=str(path))
 
