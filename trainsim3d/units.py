@@ -55,7 +55,7 @@ def parse_quantity(value: object, dimension: str, *, default_unit: str, where: s
     if isinstance(value, bool):
         raise InputError(f"{where}: expected a number in {default_unit or 'no unit'}, got {value!r}")
     if isinstance(value, (int, float)):
-        number, unit = float(value), default_unit
+        number, unit = finite_float(value, where), default_unit
     elif isinstance(value, str):
         match = _NUM_UNIT.match(value)
         if not match:
@@ -72,6 +72,24 @@ def parse_quantity(value: object, dimension: str, *, default_unit: str, where: s
     if not math.isfinite(result):
         raise InputError(f"{where}: value {value!r} is not finite")
     return result
+
+
+def unit_factor(dimension: str, unit: str) -> float:
+    """Factor from *unit* to SI in *dimension* (``unit_factor("speed", "km/h")`` is 1/3.6)."""
+    table = _UNITS[dimension]
+    key = unit.strip().lower().replace(" ", "")
+    if key not in table:
+        valid = ", ".join(repr(u) for u in table if u)
+        raise InputError(f"unit '{unit}' is not a {dimension} unit; valid: {valid}")
+    return table[key]
+
+
+def finite_float(value: int | float, where: str) -> float:
+    """*value* as a float; an integer too large for a float is an error, not an overflow."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise InputError(f"{where}: {str(value)[:20]}... is far too large a number") from None
 
 
 def kmh_to_mps(speed_kmh):

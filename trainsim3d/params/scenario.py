@@ -30,10 +30,12 @@ from trainsim3d.errors import InputError
 from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.model import BrakeSystem, TrainModel, Zone, build_connections
 from trainsim3d.longitudinal.profile import profile_from_alignment, profile_from_gis
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import (Field, check_interval, check_sections, check_table,
+                                      read_toml, repo_data_dir)
 from trainsim3d.params.vehicles import load_vehicle
 
-SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output")
+TABLE_SECTIONS = ("meta", "scenario", "brakes", "window", "output")
+ARRAY_SECTIONS = ("consist", "driving", "faults")
 META = (Field("name", "str"), Field("source", "str", required=False, default=""),
         Field("description", "str", required=False, default=""))
 SCENARIO = (
@@ -150,15 +152,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     path = find_scenario_file(name_or_path)
     raw = read_toml(path)
     where = str(path)
-    for key in raw:
-        if key not in SECTIONS:
-            from trainsim3d.errors import closest_name
-
-            raise InputError(f"{where}: unknown section [{key}]{closest_name(key, SECTIONS)}; "
-                             f"valid: {', '.join(SECTIONS)}")
-    for key in ("meta", "scenario", "consist"):
-        if key not in raw:
-            raise InputError(f"{where}: missing section [{key}]")
+    check_sections(raw, where=where, tables=TABLE_SECTIONS, arrays=ARRAY_SECTIONS,
+                   required=("meta", "scenario", "consist"))
     meta = check_table(raw["meta"], META, where=f"{where} [meta]")
     sc = check_table(raw["scenario"], SCENARIO, where=f"{where} [scenario]")
     if (sc["start_km"] is None) == (sc["start_m"] is None):
@@ -225,6 +220,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                              f"{locos}")
         if f["from_s"] is None and f["from_km"] is None:
             raise InputError(f"{w}: give from_s/to_s or from_km/to_km")
+        check_interval(f, "from_s", "to_s", where=w, unit="s")
+        check_interval(f, "from_km", "to_km", where=w, unit="km")
         faults.append(Zone(
             vehicle=k,
             from_m=f["from_km"] * 1000.0 if f["from_km"] is not None else math.inf,

@@ -3,6 +3,13 @@
 Each file section is described by a list of :class:`Field`. :func:`check_table` converts the
 values to SI (through :mod:`trainsim3d.units`), checks types and ranges, and rejects unknown keys
 with the closest valid name, so that a typo in a vehicle file never passes silently.
+
+Ranges are stated, compared and reported in the unit the key names (``start_speed_kmh``: km/h),
+whatever unit the file wrote the value in: a limit of 400 km/h is not compared with a speed in
+m/s, and a message never shows an SI number under the file's unit name.
+:func:`check_sections` checks the shape of a whole file first (a section written as a plain
+value, ``coupler = "linear_slack"``, where a table is expected), :func:`check_interval` the
+order of a pair of keys that bound an interval.
 """
 
 from __future__ import annotations
@@ -14,7 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from trainsim3d.errors import InputError, closest_name
-from trainsim3d.units import parse_quantity
+from trainsim3d.params.textfile import read_text
+from trainsim3d.units import finite_float, parse_quantity, unit_factor
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -29,12 +37,9 @@ def repo_data_dir(name: str) -> Path:
 
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file; a missing file or a syntax error names the file (and line)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
+    text = read_text(path)
     try:
-        with path.open("rb") as handle:
-            return tomllib.load(handle)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML: {exc}") from None
 
@@ -45,7 +50,9 @@ class Field:
 
     ``kind`` is ``"float"``, ``"int"``, ``"str"``, ``"bool"``, ``"list"`` (of floats),
     ``"table"`` (kept as is) or ``"any"``. For floats, ``dimension``/``unit`` let the file give
-    ``"80 km/h"`` instead of a number in the key's unit; the value is returned in SI.
+    ``"80 km/h"`` instead of a number in the key's unit; the value is returned in SI, while
+    ``min``/``max`` are in ``unit`` (the key's unit). ``increasing`` asks a list to increase
+    strictly (the speeds of a traction table, the deflections of a force table).
     """
 
     name: str
@@ -59,25 +66,53 @@ class Field:
     dimension: str | None = None
     unit: str = ""
     doc: str = ""
+    increasing: bool = False
 
 
 def _range_text(field: Field) -> str:
-    low = "-inf" if field.min is None else repr(field.min)
-    high = "inf" if field.max is None else repr(field.max)
+    low = "-inf" if field.min is None else f"{field.min:g}"
+    high = "inf" if field.max is None else f"{field.max:g}"
     bracket = "[" if field.min_inclusive else "("
-    return f"{bracket}{low}, {high}]"
+    unit = f" {field.unit}" if field.unit else ""
+    return f"{bracket}{low}, {high}]{unit}"
 
 
-def _check_number(value: float, field: Field, where: str) -> float:
+def _number_text(value: float) -> str:
+    """A number as a user wrote it: 12 significant digits, so that 450 km/h read through m/s
+    shows as 450.0, not 450.00000000000006."""
+    return repr(float(f"{value:.12g}"))
+
+
+def _in_key_unit(value_si: float, field: Field) -> float:
+    """*value_si* in the unit the key names (the unit of its range and of its messages)."""
+    if field.dimension is None:
+        return value_si
+    return value_si / unit_factor(field.dimension, field.unit)
+
+
+def _check_number(value: float, field: Field, where: str, *, given: Any = None) -> float:
+    """Check the SI *value* against the field's range, compared in the key's unit."""
     if not math.isfinite(value):
         raise InputError(f"{where}: must be a finite number, got {value!r}")
-    too_low = field.min is not None and (value < field.min if field.min_inclusive
-                                          else value <= field.min)
-    too_high = field.max is not None and value > field.max
+    shown = _in_key_unit(value, field)
+    too_low = field.min is not None and (shown < field.min if field.min_inclusive
+                                          else shown <= field.min)
+    too_high = field.max is not None and shown > field.max
     if too_low or too_high:
         unit = f" {field.unit}" if field.unit else ""
-        raise InputError(f"{where}: {value!r}{unit} is out of range; expected {_range_text(field)}")
+        wrote = f" (written {given!r})" if isinstance(given, str) else ""
+        raise InputError(f"{where}: {_number_text(shown)}{unit}{wrote} is out of range; expected "
+                         f"{_range_text(field)}")
     return value
+
+
+def _check_increasing(values: list[float], field: Field, where: str) -> None:
+    for i in range(1, len(values)):
+        if values[i] <= values[i - 1]:
+            unit = f" {field.unit}" if field.unit else ""
+            raise InputError(f"{where}: values must increase strictly; item {i + 1} "
+                             f"({_number_text(_in_key_unit(values[i], field))}{unit}) follows "
+                             f"{_number_text(_in_key_unit(values[i - 1], field))}{unit}")
 
 
 def _convert(value: Any, field: Field, where: str) -> Any:
@@ -86,14 +121,15 @@ def _convert(value: Any, field: Field, where: str) -> Any:
         if field.dimension is not None:
             number = parse_quantity(value, field.dimension, default_unit=field.unit, where=where)
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            number = float(value)
+            number = finite_float(value, where)
         else:
             raise InputError(f"{where}: expected a number, got {value!r}")
-        # range limits are stated in SI when a dimension is given
-        return _check_number(number, field, where)
+        return _check_number(number, field, where, given=value)
     if kind == "int":
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{where}: expected a whole number, got {value!r}")
+        if abs(value) > 2 ** 53:
+            raise InputError(f"{where}: {value} is out of range; expected {_range_text(field)}")
         return int(_check_number(float(value), field, where))
     if kind == "str":
         if not isinstance(value, str):
@@ -111,15 +147,64 @@ def _convert(value: Any, field: Field, where: str) -> Any:
             raise InputError(f"{where}: expected a list of numbers, got {value!r}")
         out = []
         for i, item in enumerate(value):
-            if isinstance(item, bool) or not isinstance(item, (int, float)):
-                raise InputError(f"{where}[{i}]: expected a number, got {item!r}")
-            out.append(_check_number(float(item), field, f"{where}[{i}]"))
+            item_where = f"{where} item {i + 1}"
+            if field.dimension is not None:
+                number = parse_quantity(item, field.dimension, default_unit=field.unit,
+                                        where=item_where)
+            elif isinstance(item, bool) or not isinstance(item, (int, float)):
+                raise InputError(f"{item_where}: expected a number, got {item!r}")
+            else:
+                number = finite_float(item, item_where)
+            out.append(_check_number(number, field, item_where, given=item))
+        if field.increasing:
+            _check_increasing(out, field, where)
         return out
     if kind == "table":
         if not isinstance(value, dict):
             raise InputError(f"{where}: expected a table, got {value!r}")
         return value
     return value
+
+
+def check_sections(raw: dict[str, Any], *, where: str, tables: tuple[str, ...] = (),
+                   arrays: tuple[str, ...] = (), required: tuple[str, ...] = (),
+                   other: tuple[str, ...] = ()) -> None:
+    """Check the top-level shape of a TOML file before its sections are read.
+
+    *tables* must be ``[name]`` tables, *arrays* ``[[name]]`` arrays of tables, *other* are
+    kept as they are (checked elsewhere); any other top-level key is unknown (closest match
+    named), and *required* sections must be present.
+    """
+    valid = tables + arrays + other
+    for key, value in raw.items():
+        if key not in valid:
+            raise InputError(f"{where}: unknown section [{key}]{closest_name(key, valid)}; "
+                             f"valid: {', '.join(valid)}")
+        if key in tables and not isinstance(value, dict):
+            raise InputError(f"{where}: '{key}' must be a table [{key}] of keys, got the plain "
+                             f"value {key} = {value!r}")
+        if key in arrays:
+            if isinstance(value, dict):
+                raise InputError(f"{where}: '{key}' must be an array of tables, written "
+                                 f"[[{key}]] (double brackets), got a single [{key}] table")
+            if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+                raise InputError(f"{where}: '{key}' must be an array of tables [[{key}]], got "
+                                 f"{key} = {value!r}")
+    for key in required:
+        if key not in raw:
+            brackets = f"[[{key}]]" if key in arrays else f"[{key}]"
+            raise InputError(f"{where}: missing section {brackets}")
+
+
+def check_interval(values: dict[str, Any], low: str, high: str, *, where: str,
+                   unit: str = "") -> None:
+    """An interval given by keys *low* and *high* (either may be absent) must not be reversed.
+    """
+    a, b = values.get(low), values.get(high)
+    if a is not None and b is not None and b < a:
+        unit = f" {unit}" if unit else ""
+        raise InputError(f"{where}: reversed interval, {high} = {b:g}{unit} is before "
+                         f"{low} = {a:g}{unit}; expected {low} <= {high}")
 
 
 def check_table(table: Any, fields: list[Field] | tuple[Field, ...], *, where: str,

@@ -31,7 +31,8 @@ from trainsim3d.forces import couplers as cp
 from trainsim3d.forces.resistance import CURVE_RESISTANCE_LAWS, curve_resistance_coefficient_n_m
 from trainsim3d.forces.resistance import tbt1407_to_abc
 from trainsim3d.longitudinal.model import BrakeSpec, TractionSpec, VehicleSpec
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import (Field, check_sections, check_table, read_toml,
+                                      repo_data_dir)
 
 LONGITUDINAL_SECTIONS = ("meta", "vehicle", "resistance", "coupler", "brake", "traction")
 THREE_D_SECTIONS = ("body", "bogie", "side_frame", "bolster", "wheelset", "suspension",
@@ -122,9 +123,11 @@ TRACTION = (Field("notches", "int", min=1, max=100),
             Field("max_dynamic_brake_power_w", required=False, default=0.0, min=0.0, max=5e7,
                   dimension="power", unit="W"),
             Field("adhesion_coefficient", required=False, default=math.inf, min=0.01, max=1.0),
-            Field("table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0),
+            Field("table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0,
+                  increasing=True, unit="km/h"),
             Field("table_force_kn", "any", required=False, default=()),
-            Field("db_table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0),
+            Field("db_table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0,
+                  increasing=True, unit="km/h"),
             Field("db_table_force_kn", "any", required=False, default=()))
 
 
@@ -236,14 +239,10 @@ def load_vehicle(name_or_path: str | Path) -> VehicleSpec:
     """Read, check and convert a vehicle file (see the module docstring for its layout)."""
     path = find_vehicle_file(name_or_path)
     raw = read_toml(path)
-    for section in raw:
-        if section not in LONGITUDINAL_SECTIONS + THREE_D_SECTIONS:
-            valid = LONGITUDINAL_SECTIONS + THREE_D_SECTIONS
-            raise InputError(f"{path}: unknown section [{section}]{closest_name(section, valid)};"
-                             f" valid: {', '.join(valid)}")
-    for section in ("meta", "vehicle", "resistance", "coupler", "brake"):
-        if section not in raw:
-            raise InputError(f"{path}: missing section [{section}]")
+    # the 3-D blocks are read by the 3-D builders; here only their presence is allowed
+    check_sections(raw, where=str(path), tables=LONGITUDINAL_SECTIONS,
+                   other=THREE_D_SECTIONS,
+                   required=("meta", "vehicle", "resistance", "coupler", "brake"))
     meta = check_table(raw["meta"], META, where=f"{path} [meta]")
     veh = check_table(raw["vehicle"], VEHICLE, where=f"{path} [vehicle]")
     mass = veh["mass_kg"]

@@ -66,7 +66,8 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.errors import InputError, closest_name
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import (Field, check_sections, check_table, read_toml,
+                                      repo_data_dir)
 from trainsim3d.track.alignment import (ELEMENT_TYPES, Alignment, ElementSpec, VerticalPoint,
                                         build_alignment)
 from trainsim3d.track.geometry import RUNOFF_SHAPES
@@ -261,10 +262,8 @@ def load_route(path: str | Path) -> Alignment:
         raise InputError(f"{path}: a route is a .toml route file or a .csv GIS feature table")
     data = read_toml(path)
     where = str(path)
-    known = ("meta", "route", "elements", "vertical", "gis")
-    for key in data:
-        if key not in known:
-            raise InputError(f"{where}: unknown section [{key}]; valid: {', '.join(known)}")
+    check_sections(data, where=where, tables=("meta", "route", "gis"),
+                   arrays=("elements", "vertical"), required=("meta",))
     meta = check_table(data.get("meta"), META_FIELDS, where=f"{where} [meta]")
     if "gis" in data:
         for key in ("elements", "vertical"):

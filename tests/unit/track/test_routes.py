@@ -181,7 +181,7 @@ def test_bad_element_keys(tmp_path, bad, message):
 
 
 def test_missing_meta_and_unknown_name(tmp_path):
-    with pytest.raises(InputError, match=r"\[meta\]: expected a table"):
+    with pytest.raises(InputError, match=r"missing section \[meta\]"):
         load_route(write(tmp_path, '[[elements]]\ntype = "tangent"\nlength_m = 5\n'))
     with pytest.raises(InputError, match="did you mean 'curve_r300'"):
         load_route("curve_r30")
