@@ -18,6 +18,7 @@ from trainsim3d.contact.geometry import (ContactGeometry, WheelsetTrack, contact
                                          equivalent_conicity)
 from trainsim3d.contact.hertz import hertz_ellipse
 from trainsim3d.errors import InputError
+from trainsim3d.params.outputs import writable_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,11 +37,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--friction", type=float, default=0.3, help="friction (default 0.3)")
 
 
+def _check_arguments(args: argparse.Namespace) -> None:
+    """Every numeric option in its range (NaN fails each comparison, so it is refused too)."""
+    if not 0.5 <= args.max_shift_mm <= 20.0:
+        raise InputError(f"--max-shift-mm: expected 0.5 to 20 mm, got {args.max_shift_mm!r}")
+    if args.rail_inclination is not None and not 1.0 <= args.rail_inclination <= 1e4:
+        raise InputError(f"--rail-inclination: expected N of a 1:N cant in [1, 10000] (40 for "
+                         f"1:40), got {args.rail_inclination!r}")
+    if not 0.0 < args.wheel_load_kn <= 1000.0:
+        raise InputError(f"--wheel-load-kn: expected a wheel load in (0, 1000] kN, got "
+                         f"{args.wheel_load_kn!r}")
+    if not 0.0 < args.friction <= 1.0:
+        raise InputError(f"--friction: expected a friction coefficient in (0, 1], got "
+                         f"{args.friction!r}")
+
+
 def _setup(args: argparse.Namespace, geometry_rail_name: str) -> WheelsetTrack:
     if args.rail_inclination is not None:
-        if args.rail_inclination <= 0:
-            raise InputError(f"--rail-inclination: expected N > 0 of 1:N, got "
-                             f"{args.rail_inclination!r}")
         inclination = 1.0 / args.rail_inclination
     else:
         inclination = 0.0 if geometry_rail_name.upper() in ("UIC60", "MBENCH_UIC60_V3") else 1 / 40
@@ -52,12 +65,20 @@ def run(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    if not 0.5 <= args.max_shift_mm <= 20.0:
-        raise InputError(f"--max-shift-mm: expected 0.5 to 20 mm, got {args.max_shift_mm!r}")
+    _check_arguments(args)
     probe = ContactGeometry(args.wheel, args.rail)
     geometry = ContactGeometry(probe.wheel, probe.rail, _setup(args, probe.rail.name))
-    out = Path(args.output_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_folder(args.output_dir)
+    # text as typed: a profile named with '$' is not read as mathtext
+    with plt.rc_context({"text.parse_math": False}):
+        _plot(args, probe, geometry, out, plt)
+    print(f"wrote {out / 'profiles_contact.png'}, {out / 'radius_angle.png'}, "
+          f"{out / 'creep_laws.png'}")
+    return 0
+
+
+def _plot(args: argparse.Namespace, probe: ContactGeometry, geometry: ContactGeometry,
+          out: Path, plt) -> None:
     y = np.linspace(-args.max_shift_mm, args.max_shift_mm, 81) * 1e-3
     table = contact_table(geometry, y)
 
@@ -118,6 +139,3 @@ def run(args: argparse.Namespace) -> int:
     ax.legend()
     fig.savefig(out / "creep_laws.png", dpi=120)
     plt.close(fig)
-    print(f"wrote {out / 'profiles_contact.png'}, {out / 'radius_angle.png'}, "
-          f"{out / 'creep_laws.png'}")
-    return 0

@@ -125,10 +125,10 @@ def kalker_coefficients(a_over_b: np.ndarray | float, poisson: float = 0.28
     Lagrange interpolation over nu = 0, 0.25, 0.5, and Kalker's asymptotes below g = 0.1.
     """
     if not 0.0 <= poisson <= 0.5:
-        raise InputError(f"kalker_coefficients: poisson must be in [0, 0.5], got {poisson!r}")
+        raise InputError(f"Kalker coefficients: poisson must be in [0, 0.5], got {poisson!r}")
     ratio = np.asarray(a_over_b, dtype=float)
     if np.any(~(ratio > 0.0)) or np.any(~np.isfinite(ratio)):
-        raise InputError(f"kalker_coefficients: a_over_b must be positive and finite, got "
+        raise InputError(f"Kalker coefficients: a_over_b must be positive and finite, got "
                          f"{a_over_b!r}")
     shape = ratio.shape
     ratio = ratio.ravel()
@@ -164,7 +164,7 @@ def spin_moment_coefficient(a_m: np.ndarray, b_m: np.ndarray, c23: np.ndarray) -
 
 
 def check_contact_inputs(*, normal_force_n, a_m, b_m, friction, shear_modulus_pa, poisson,
-                         where: str = "creep_forces") -> tuple[np.ndarray, ...]:
+                         where: str = "creep forces") -> tuple[np.ndarray, ...]:
     """Validate the common inputs; return them as float arrays. Bad values raise InputError."""
     force = np.asarray(normal_force_n, dtype=float)
     if np.any(~np.isfinite(force)) or np.any(force < 0.0):
@@ -308,7 +308,7 @@ def polach(*, normal_force_n, creepage_x, creepage_y, spin_per_m, a_m, b_m, fric
     a, b = np.asarray(a_m, float), np.asarray(b_m, float)
     xi, eta, phi = (np.asarray(v, float) for v in (creepage_x, creepage_y, spin_per_m))
     if not (0.0 < k_a <= 1.0 and 0.0 < k_s <= 1.0):
-        raise InputError(f"polach: k_a and k_s must be in (0, 1], got {k_a!r}, {k_s!r}")
+        raise InputError(f"Polach creep law: k_a and k_s must be in (0, 1], got {k_a!r}, {k_s!r}")
     c11, c22, c23 = kalker_coefficients(a / b, poisson)
     eta_c = np.where(np.abs(eta + phi * a) > np.abs(eta), eta + phi * a, eta)
     s_c = np.hypot(xi, eta_c)
@@ -364,7 +364,7 @@ def fastsim(*, normal_force_n, creepage_x, creepage_y, spin_per_m, a_m, b_m, fri
     """
     if bound not in ("elliptic", "parabolic"):
         raise unknown_name_error("FASTSIM traction bound", bound, ("elliptic", "parabolic"),
-                                 where="fastsim")
+                                 where="FASTSIM")
     arrays = np.broadcast_arrays(*(np.asarray(v, float) for v in (
         normal_force_n, creepage_x, creepage_y, spin_per_m, a_m, b_m, friction)))
     shape = arrays[0].shape
@@ -466,7 +466,7 @@ def creep_forces(law: str | Callable, *, normal_force_n, creepage_x, creepage_y,
         func = law
     else:
         if law not in CREEP_LAWS:
-            raise unknown_name_error("creep law", law, CREEP_LAWS, where="creep_forces")
+            raise unknown_name_error("creep law", law, CREEP_LAWS, where="creep forces")
         func = CREEP_LAWS[law]
     force, a_arr, b_arr, fric = check_contact_inputs(
         normal_force_n=normal_force_n, a_m=a_m, b_m=b_m, friction=friction,
@@ -474,7 +474,7 @@ def creep_forces(law: str | Callable, *, normal_force_n, creepage_x, creepage_y,
     for label, value in (("creepage_x", creepage_x), ("creepage_y", creepage_y),
                          ("spin_per_m", spin_per_m)):
         if not np.all(np.isfinite(np.asarray(value, float))):
-            raise InputError(f"creep_forces: {label} must be finite, got {value!r}")
+            raise InputError(f"creep forces: {label} must be finite, got {value!r}")
     result = func(normal_force_n=force, creepage_x=creepage_x, creepage_y=creepage_y,
                   spin_per_m=spin_per_m, a_m=a_arr, b_m=b_arr, friction=fric,
                   shear_modulus_pa=shear_modulus_pa, poisson=poisson, **options)

@@ -206,7 +206,7 @@ def creep_forces_fast(law: str, *, normal_force_n, creepage_x, creepage_y, spin_
     0.4 / 0.6 s/m; the others: Coulomb).
     """
     if law not in _LAW_CODES:
-        raise unknown_name_error("fast creep law", law, _LAW_CODES, where="creep_forces_fast")
+        raise unknown_name_error("fast creep law", law, _LAW_CODES, where="compiled creep forces")
     code = _LAW_CODES[law]
     if kinetic_ratio is None:
         kinetic_ratio = 0.4 if law == "falling_friction" else 1.0
@@ -227,15 +227,15 @@ def creep_forces_fast(law: str, *, normal_force_n, creepage_x, creepage_y, spin_
     if check:
         check_contact_inputs(normal_force_n=n, a_m=a, b_m=b, friction=mu,
                              shear_modulus_pa=shear_modulus_pa, poisson=poisson,
-                             where="creep_forces_fast")
+                             where="compiled creep forces")
         if bound not in ("elliptic", "parabolic"):
             raise unknown_name_error("FASTSIM traction bound", bound, ("elliptic", "parabolic"),
-                                     where="creep_forces_fast")
+                                     where="compiled creep forces")
         if needs_speed and (speed_mps is None or not np.all(np.asarray(speed_mps) > 0.0)):
-            raise InputError(f"creep_forces_fast: {law} with falling friction needs speed_mps "
+            raise InputError(f"compiled creep forces: {law} with falling friction needs speed_mps "
                              f"> 0, got {speed_mps!r}")
         if any(v.size != size for v in (xi, eta, phi, a, b, mu)):
-            raise InputError("creep_forces_fast: all contact arrays must have the length of "
+            raise InputError("compiled creep forces: all contact arrays must have the length of "
                              f"normal_force_n ({size})")
     speed = vec(speed_mps if speed_mps is not None else 0.0)
     if out is None:

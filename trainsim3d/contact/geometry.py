@@ -558,7 +558,7 @@ def contact_table(geometry: ContactGeometry, y_m: np.ndarray, *,
             raise InputError("contact_table: yaw_rad must be a strictly increasing 1-D array "
                              f"of at least 2 angles (rad), got {yaw_rad!r}")
         for value in yaws:
-            check_yaw(float(value), where="contact_table")
+            check_yaw(float(value), where="contact geometry table")
     meta = {"wheel": geometry.wheel.name, "rail": geometry.rail.name,
             "wheel_left": geometry.wheel_left.name, "rail_left": geometry.rail_left.name,
             "wheelset_roll": geometry.wheelset_roll,
@@ -594,7 +594,7 @@ def equivalent_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: np.
     dr = np.asarray(delta_r_m, dtype=float)
     amps = np.atleast_1d(np.asarray(amplitude_m, dtype=float))
     if np.any(amps <= 0.0) or np.any(amps > max(abs(y[0]), abs(y[-1])) + 1e-12):
-        raise InputError(f"equivalent_conicity: amplitude must be in (0, {min(-y[0], y[-1]):g}] "
+        raise InputError(f"equivalent conicity: amplitude must be in (0, {min(-y[0], y[-1]):g}] "
                          f"m (the table range), got {amplitude_m!r}")
     t = (np.arange(720) + 0.5) * (2 * np.pi / 720)
     out = np.empty(amps.shape)

@@ -78,10 +78,10 @@ def hertz_ellipse(curvature_x_per_m: np.ndarray | float, curvature_y_per_m: np.n
     b_curv = np.asarray(curvature_y_per_m, dtype=float)
     force = np.asarray(normal_force_n, dtype=float)
     if np.any(~(a_curv > 0.0)) or np.any(~(b_curv > 0.0)):
-        raise InputError("hertz_ellipse: curvatures A and B must be positive (convex pair), got "
+        raise InputError("Hertz contact: curvatures A and B must be positive (convex pair), got "
                          f"A={a_curv!r}, B={b_curv!r} 1/m")
     if np.any(force < 0.0) or np.any(~np.isfinite(force)):
-        raise InputError(f"hertz_ellipse: normal_force_n must be >= 0, got {force!r}")
+        raise InputError(f"Hertz contact: normal_force_n must be >= 0, got {force!r}")
     e_star = effective_modulus_pa(shear_modulus_pa, poisson)
     a_min = np.minimum(a_curv, b_curv)
     a_max = np.maximum(a_curv, b_curv)
@@ -141,7 +141,7 @@ def hertz_normal_force(penetration_m: np.ndarray | float, *, stiffness: np.ndarr
     delta = np.asarray(penetration_m, dtype=float)
     rate = np.asarray(penetration_rate_mps, dtype=float)
     if damping_s_per_m < 0.0:
-        raise InputError(f"hertz_normal_force: damping_s_per_m must be >= 0, got "
+        raise InputError(f"Hertz normal force: damping_s_per_m must be >= 0, got "
                          f"{damping_s_per_m!r}")
     pos = np.maximum(delta, 0.0)
     force = np.asarray(stiffness) * pos ** 1.5 * (1.0 + damping_s_per_m * rate)

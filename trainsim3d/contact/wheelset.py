@@ -111,10 +111,10 @@ def wheelset_rail_forces(geometry: ContactGeometry, *, y_m: float, yaw_rad: floa
     rolling radius of the first contacts). Returns ``(left, right, pitch_rate)``.
     """
     if not wheel_load_n > 0.0:
-        raise InputError(f"wheelset_rail_forces: wheel_load_n must be positive, got "
+        raise InputError(f"wheelset forces: wheel_load_n must be positive, got "
                          f"{wheel_load_n!r}")
     if not speed_mps > 0.0:
-        raise InputError(f"wheelset_rail_forces: speed_mps must be positive, got {speed_mps!r}")
+        raise InputError(f"wheelset forces: speed_mps must be positive, got {speed_mps!r}")
     sol = geometry.solve(y_m, yaw_rad=yaw_rad if yaw_in_contact_search else 0.0)
     if pitch_rate_radps is None:
         pitch_rate_radps = 2.0 * speed_mps / (sol.left[0].rolling_radius_m

@@ -106,7 +106,7 @@ TRACK_MODELS = {"zhai_ballasted": ZhaiBallastedTrack, "moving_rail_mass": Moving
 def series_stiffness(*stiffness_npm: float) -> float:
     """Stiffness of springs in series, ``1 / sum(1/k_i)`` (N/m)."""
     if not stiffness_npm or min(stiffness_npm) <= 0:
-        raise InputError(f"series_stiffness: needs positive stiffnesses, got {stiffness_npm}")
+        raise InputError(f"springs in series: needs positive stiffnesses, got {stiffness_npm}")
     return 1.0 / sum(1.0 / k for k in stiffness_npm)
 
 
