@@ -13,8 +13,15 @@ import numpy as np  # noqa: E402
 
 def plot_longitudinal(result, worst: dict, directory: str | Path, *, title: str = "") -> list:
     """Write ``speed.png``, ``speed_heatmap.png``, ``coupler_heatmap.png`` and
-    ``coupler_extremes.png``."""
-    directory = Path(directory)
+    ``coupler_extremes.png``.
+
+    Text is drawn as typed: a scenario name with ``$`` is not read as mathtext.
+    """
+    with plt.rc_context({"text.parse_math": False}):
+        return _plot_longitudinal(result, worst, Path(directory), title=title)
+
+
+def _plot_longitudinal(result, worst: dict, directory: Path, *, title: str) -> list:
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     paths.append(_line_plot(result.t_s, [(result.speed_mps[:, 0] * 3.6, "-", "lead vehicle"),

@@ -20,8 +20,18 @@ def _pyplot():
     return plt
 
 
+def _as_typed():
+    """Context in which text is drawn as typed: a route name with ``$`` is not mathtext."""
+    return _pyplot().rc_context({"text.parse_math": False})
+
+
 def plot_route(alignment: Alignment, path: str | Path, *, spacing_m: float = 1.0) -> Path:
     """Plan view, curvature, cant and vertical profile against kilometre point, to a PNG."""
+    with _as_typed():
+        return _plot_route(alignment, Path(path), spacing_m=spacing_m)
+
+
+def _plot_route(alignment: Alignment, path: Path, *, spacing_m: float) -> Path:
     plt = _pyplot()
     n = max(2, int(np.ceil(alignment.length_m / spacing_m)) + 1)
     s = np.linspace(alignment.start_m, alignment.end_m, n)
@@ -57,6 +67,15 @@ def plot_irregularity(irregularity: TrackIrregularity, path: str | Path, *, trac
                       wavelength_min_m: float, wavelength_max_m: float,
                       segment_m: float = 1024.0) -> Path:
     """Realisation of each component and its Welch spectrum over the FRA target, to a PNG."""
+    with _as_typed():
+        return _plot_irregularity(irregularity, Path(path), track_class=track_class,
+                                  wavelength_min_m=wavelength_min_m,
+                                  wavelength_max_m=wavelength_max_m, segment_m=segment_m)
+
+
+def _plot_irregularity(irregularity: TrackIrregularity, path: Path, *, track_class: int,
+                       wavelength_min_m: float, wavelength_max_m: float,
+                       segment_m: float) -> Path:
     plt = _pyplot()
     s = irregularity.s_m
     spacing = float(s[1] - s[0])
