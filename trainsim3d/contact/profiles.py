@@ -36,7 +36,8 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.interpolate import CubicSpline
 
 from trainsim3d.errors import InputError, unknown_name_error
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import (Field, check_sections, check_table, read_toml,
+                                      repo_data_dir)
 from trainsim3d.params.textfile import read_text
 
 PROFILE_KINDS = ("wheel", "rail")
@@ -418,10 +419,8 @@ def build_profile_from_definition(path: str | Path) -> Profile:
     path = Path(path)
     where = str(path)
     data = read_toml(path)
-    for key in data:
-        if key not in ("meta", "start", "field_side", "gauge_side"):
-            raise InputError(f"{where}: unknown section '{key}'; valid: meta, start, "
-                             "field_side, gauge_side")
+    check_sections(data, where=where, tables=("meta", "start"),
+                   arrays=("field_side", "gauge_side"), required=("meta",))
     meta = check_table(data.get("meta"), _DEFINITION_META, where=f"{where} [meta]")
     start = check_table(data.get("start", {}), (Field("slope", required=False, default=0.0),),
                         where=f"{where} [start]")

@@ -73,6 +73,10 @@ def read_csv_table(path: str | Path, *, expected: str = "") -> CsvTable:
             # line_num is the last line of the row; a row spanning lines starts earlier
             lines.append(reader.line_num - sum(cell.count("\n") for cell in row))
     except csv.Error as exc:
+        if "field larger than field limit" in str(exc):
+            raise InputError(f"{path}: row {reader.line_num}: a field is longer than "
+                             f"{MAX_FIELD_CHARS} characters; expected numbers or short names "
+                             "(a missing quote or line break?)") from None
         raise InputError(f"{path}: row {reader.line_num}: not readable as CSV ({exc})") from None
     if header is None:
         raise InputError(f"{path}: empty file{hint}")

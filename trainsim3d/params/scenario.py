@@ -173,7 +173,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         name = c["vehicle"]
         if name not in cache:
             vehicle_ref = name if not name.endswith(".toml") else str(resolve_path(name, path))
-            cache[name] = load_vehicle(vehicle_ref)
+            cache[name] = load_vehicle(vehicle_ref, where=f"{where} [[consist]] #{i} vehicle")
         spec = cache[name]
         from dataclasses import replace
 
