@@ -332,14 +332,24 @@ def _strictly_increasing(y: np.ndarray, z: np.ndarray, *, where: str, lines: lis
 # --------------------------------------------------------------------------------------------
 # geometric definitions (line / arc chains)
 
+MAX_PROFILE_SIZE_MM = 500.0
+"""Largest lateral length, height or arc radius of a profile part (mm): wheel and rail
+profiles are about 150 mm wide; far larger numbers would only make huge point arrays."""
+MAX_SLOPE = 60.0
+"""Steepest line slope dz/dy accepted (about 89 degrees; the graph needs finite slopes)."""
+
 _SEGMENT_FIELDS = (
     Field("type", kind="str", choices=("line", "arc", "line_to_z")),
-    Field("length_mm", required=False, min=0.0, doc="lateral length of a line"),
-    Field("slope", required=False, doc="dz/dy of a line; default: keep the current slope"),
-    Field("radius_mm", required=False, min=0.0, min_inclusive=False),
-    Field("end_angle_deg", required=False, min=-89.9, max=89.9,
+    Field("length_mm", required=False, min=0.0, max=MAX_PROFILE_SIZE_MM, unit="mm",
+          doc="lateral length of a line"),
+    Field("slope", required=False, min=-MAX_SLOPE, max=MAX_SLOPE,
+          doc="dz/dy of a line; default: keep the current slope"),
+    Field("radius_mm", required=False, min=0.0, min_inclusive=False, max=MAX_PROFILE_SIZE_MM,
+          unit="mm"),
+    Field("end_angle_deg", required=False, min=-89.9, max=89.9, unit="deg",
           doc="slope angle atan(dz/dy) at the end of an arc"),
-    Field("z_mm", required=False, doc="line_to_z: end height"),
+    Field("z_mm", required=False, min=-MAX_PROFILE_SIZE_MM, max=MAX_PROFILE_SIZE_MM, unit="mm",
+          doc="line_to_z: end height"),
 )
 
 
@@ -402,7 +412,7 @@ _DEFINITION_META = (
     Field("source", kind="str"),
     Field("exactness", kind="str"),
     Field("licence", kind="str", required=False, default=""),
-    Field("flange_back_y_mm", required=False, max=0.0,
+    Field("flange_back_y_mm", required=False, min=-MAX_PROFILE_SIZE_MM, max=0.0, unit="mm",
           doc="wheels: y of the flange back (inner face) from the reference point"),
 )
 
@@ -422,7 +432,8 @@ def build_profile_from_definition(path: str | Path) -> Profile:
     check_sections(data, where=where, tables=("meta", "start"),
                    arrays=("field_side", "gauge_side"), required=("meta",))
     meta = check_table(data.get("meta"), _DEFINITION_META, where=f"{where} [meta]")
-    start = check_table(data.get("start", {}), (Field("slope", required=False, default=0.0),),
+    start = check_table(data.get("start", {}), (Field("slope", required=False, default=0.0,
+                                                      min=-MAX_SLOPE, max=MAX_SLOPE),),
                         where=f"{where} [start]")
     field_y, field_z = _chain(list(data.get("field_side", [])), direction=1.0,
                               start_slope=start["slope"], where=f"{where} [[field_side]]")

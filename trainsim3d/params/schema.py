@@ -129,7 +129,9 @@ def _convert(value: Any, field: Field, where: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{where}: expected a whole number, got {value!r}")
         if abs(value) > 2 ** 53:
-            raise InputError(f"{where}: {value} is out of range; expected {_range_text(field)}")
+            digits = str(value)
+            shown = digits if len(digits) <= 20 else f"{digits[:12]}... ({len(digits)} digits)"
+            raise InputError(f"{where}: {shown} is out of range; expected {_range_text(field)}")
         return int(_check_number(float(value), field, where))
     if kind == "str":
         if not isinstance(value, str):

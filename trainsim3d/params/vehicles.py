@@ -177,7 +177,7 @@ def _put_table(row: np.ndarray, n_index: int, x_offset: int, f_offset: int, xs, 
 def coupler_row(table: dict, *, where: str) -> tuple[np.ndarray, str]:
     """Coupler parameter row from a ``[coupler]`` table (validated)."""
     model = table.get("model")
-    if model not in COUPLER_FIELDS:
+    if not isinstance(model, str) or model not in COUPLER_FIELDS:
         raise InputError(f"{where} model: unknown draft-gear model '{model}'"
                          f"{closest_name(str(model), COUPLER_FIELDS)}; valid: "
                          f"{', '.join(COUPLER_FIELDS)}")

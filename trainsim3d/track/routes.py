@@ -74,6 +74,13 @@ from trainsim3d.track.geometry import RUNOFF_SHAPES
 from trainsim3d.track.gis import GisFeatures, read_gis_features
 from trainsim3d.units import G_MPS2
 
+MAX_KILOMETRE_POINT_M = 1.0e7
+"""Kilometre points and plan coordinates (m): 10 000 km, longer than any railway line."""
+MAX_ELEMENT_LENGTH_M = 1.0e6
+"""Longest plan element (m); absurd lengths would overflow the clothoid formulas."""
+MAX_RADIUS_M = 1.0e6
+"""Largest plan or vertical radius (m); straighter track is a tangent."""
+
 META_FIELDS = [
     Field("source", "str", doc="where the data come from"),
     Field("citation", "str", required=False, default=""),
@@ -86,26 +93,34 @@ _PLACEMENT_FIELDS = [
           min=0.5, max=3.0),
     Field("rail_spacing_m", dimension="length", unit="m", required=False, default=1.5,
           min=0.5, max=3.5),
-    Field("start_x_m", dimension="length", unit="m", required=False, default=0.0),
-    Field("start_y_m", dimension="length", unit="m", required=False, default=0.0),
-    Field("start_heading_deg", dimension="angle", unit="deg", required=False, default=0.0),
-    Field("start_elevation_m", dimension="length", unit="m", required=False, default=0.0),
+    Field("start_x_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
+    Field("start_y_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
+    Field("start_heading_deg", dimension="angle", unit="deg", required=False, default=0.0,
+          min=-360.0, max=360.0),
+    Field("start_elevation_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-1000.0, max=9000.0),
     Field("max_cant_m", dimension="length", unit="m", required=False, default=0.180,
           min=0.0, max=0.300),
     Field("runoff", "str", required=False, default="linear", choices=tuple(RUNOFF_SHAPES)),
 ]
 
 ROUTE_FIELDS = _PLACEMENT_FIELDS + [
-    Field("start_m", dimension="length", unit="m", required=False, default=0.0),
+    Field("start_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
     Field("start_gradient", dimension="gradient", unit="", required=False, default=0.0,
           min=-0.1, max=0.1),
-    Field("min_radius_m", dimension="length", unit="m", required=False, default=50.0, min=1.0),
+    Field("min_radius_m", dimension="length", unit="m", required=False, default=50.0, min=1.0,
+          max=1.0e5),
 ]
 
 _COMMON_ELEMENT_FIELDS = [
     Field("type", "str", choices=ELEMENT_TYPES),
-    Field("length_m", dimension="length", unit="m", min=0.0, min_inclusive=False),
-    Field("start_m", dimension="length", unit="m", required=False, default=None),
+    Field("length_m", dimension="length", unit="m", min=0.0, min_inclusive=False,
+          max=MAX_ELEMENT_LENGTH_M),
+    Field("start_m", dimension="length", unit="m", required=False, default=None,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
     Field("label", "str", required=False, default=""),
 ]
 ELEMENT_FIELDS = {
@@ -113,32 +128,35 @@ ELEMENT_FIELDS = {
     "clothoid": _COMMON_ELEMENT_FIELDS + [
         Field("runoff", "str", required=False, default=None, choices=tuple(RUNOFF_SHAPES)),
         Field("runoff_length_m", dimension="length", unit="m", required=False, default=None,
-              min=0.0, min_inclusive=False),
+              min=0.0, min_inclusive=False, max=MAX_ELEMENT_LENGTH_M),
     ],
     "circular": _COMMON_ELEMENT_FIELDS + [
-        Field("radius_m", dimension="length", unit="m",
+        Field("radius_m", dimension="length", unit="m", min=-MAX_RADIUS_M, max=MAX_RADIUS_M,
               doc="signed radius, positive for a left curve"),
-        Field("cant_m", dimension="length", unit="m", required=False, default=0.0),
+        Field("cant_m", dimension="length", unit="m", required=False, default=0.0,
+              min=-1.0, max=1.0),
     ],
 }
 
 VERTICAL_FIELDS = [
-    Field("s_m", dimension="length", unit="m"),
+    Field("s_m", dimension="length", unit="m", min=-MAX_KILOMETRE_POINT_M,
+          max=MAX_KILOMETRE_POINT_M),
     Field("gradient", dimension="gradient", unit="", min=-0.1, max=0.1),
-    Field("radius_m", dimension="length", unit="m", required=False, default=0.0),
+    Field("radius_m", dimension="length", unit="m", required=False, default=0.0, min=0.0,
+          max=MAX_RADIUS_M),
     Field("label", "str", required=False, default=""),
 ]
 
 GIS_FIELDS = [
     Field("file", "str", doc="GIS feature table, relative to the route file"),
     Field("transition_length_m", dimension="length", unit="m", required=False, default=40.0,
-          min=0.0),
+          min=0.0, max=2000.0),
     Field("design_speed_kmh", dimension="speed", unit="km/h", required=False, default=0.0,
-          min=0.0),
+          min=0.0, max=400.0),
     Field("vertical_curve_radius_m", dimension="length", unit="m", required=False,
-          default=10000.0, min=0.0),
+          default=10000.0, min=0.0, max=MAX_RADIUS_M),
     Field("min_grade_change", dimension="gradient", unit="", required=False, default=0.002,
-          min=0.0),
+          min=0.0, max=0.2),
 ]
 
 
@@ -290,7 +308,7 @@ def load_route(path: str | Path) -> Alignment:
     for k, table in enumerate(raw_elements):
         label = f"{where} [[elements]] {k + 1}"
         kind = table.get("type") if isinstance(table, dict) else None
-        if kind not in ELEMENT_FIELDS:
+        if not isinstance(kind, str) or kind not in ELEMENT_FIELDS:
             check_table(table, _COMMON_ELEMENT_FIELDS[:1], where=label, allow_extra=True)
         values = check_table(table, ELEMENT_FIELDS[kind], where=f"{label} ({kind})")
         elements.append(ElementSpec(
