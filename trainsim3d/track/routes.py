@@ -142,8 +142,8 @@ VERTICAL_FIELDS = [
     Field("s_m", dimension="length", unit="m", min=-MAX_KILOMETRE_POINT_M,
           max=MAX_KILOMETRE_POINT_M),
     Field("gradient", dimension="gradient", unit="", min=-0.1, max=0.1),
-    Field("radius_m", dimension="length", unit="m", required=False, default=0.0, min=0.0,
-          max=MAX_RADIUS_M),
+    Field("radius_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_RADIUS_M, max=MAX_RADIUS_M),
     Field("label", "str", required=False, default=""),
 ]
 
