@@ -1,8 +1,8 @@
 """Command line: a thin layer that parses arguments and calls the library.
 
 Each command lives in a module that offers ``add_arguments(parser)`` and ``run(args) -> int``.
-Errors of the :class:`~trainsim3d.errors.TrainsimError` family are printed in one line and the
-process exits with status 2.
+Errors of the :class:`~trainsim3d.errors.TrainsimError` family, and command lines that cannot be
+parsed, are printed in one line and the process exits with status 2.
 """
 
 from __future__ import annotations
@@ -24,8 +24,19 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+class UsageError(TrainsimError):
+    """A command line that argparse cannot parse (unknown option, missing or bad value)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line (argparse prints the usage and a second line)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's hook
+        raise UsageError(f"{self.prog}: {message} (see '{self.prog} --help')")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="trainsim3d", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="trainsim3d", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"trainsim3d {__version__}")
     top = parser.add_subparsers(dest="command", metavar="COMMAND")
     groups: dict[str, argparse._SubParsersAction] = {}
@@ -52,7 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(f"trainsim3d: error: {exc}", file=sys.stderr)
+        return 2
     if not getattr(args, "_module", None):
         parser.print_help()
         return 1

@@ -53,7 +53,8 @@ def parse_quantity(value: object, dimension: str, *, default_unit: str, where: s
     """
     table = _UNITS[dimension]
     if isinstance(value, bool):
-        raise InputError(f"{where}: expected a number in {default_unit or 'no unit'}, got {value!r}")
+        raise InputError(f"{where}: expected a number in {default_unit or 'no unit'}, "
+                         f"got {value!r}")
     if isinstance(value, (int, float)):
         number, unit = finite_float(value, where), default_unit
     elif isinstance(value, str):

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import warnings
 from pathlib import Path
 
 import pytest
@@ -186,10 +187,14 @@ def _profile_copy(tmp_path: Path, name: str, suffix: str) -> Path:
 
 def _expect_one_line_error(capsys, argv: list[str], words: list[str], *,
                            no_results: Path | None = None, results: tuple[str, ...] = ()):
-    code = main(argv)
+    with warnings.catch_warnings(record=True) as caught:
+        # a warning would be a second line on the terminal's stderr (pytest keeps it from capsys)
+        warnings.simplefilter("always")
+        code = main(argv)
     captured = capsys.readouterr()
     err = captured.err
     assert "Traceback" not in err, err
+    assert not caught, [str(w.message) for w in caught]
     lines = err.splitlines()
     assert code == 2, (code, err)
     assert len(lines) == 1, err
@@ -781,3 +786,19 @@ def test_contact_plot_output_is_a_file(tmp_path, capsys):
 def test_contact_plot_output_in_proc(tmp_path, capsys):
     _contact_plot(capsys, "S1002", "UIC60", ["-o /proc/", "cannot write there"],
                   out=Path("/proc/trainsim3d-bad-input"))
+
+
+# --------------------------------------------------------------------------------------------
+# command lines argparse cannot parse: one line too, not the usage text and a second line
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["contact", "plot", "S1002", "UIC60", "-o", "x", "--friction", "abc"],
+     ["contact plot", "--friction", "invalid float value: 'abc'"]),
+    (["track", "plot", "curve_r300", "--track-class", "9"],
+     ["track plot", "--track-class", "invalid choice: 9"]),
+    (["run", "scenario.toml"], ["run", "required", "-o/--output-dir"]),
+    (["replay", "RUN", "-o", "x.csv", "--dt", "fast"], ["replay", "--dt", "'fast'"]),
+])
+def test_unparsable_command_lines(tmp_path, capsys, argv, words):
+    _expect_one_line_error(capsys, argv, words)

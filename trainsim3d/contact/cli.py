@@ -85,7 +85,8 @@ def _plot(args: argparse.Namespace, probe: ContactGeometry, geometry: ContactGeo
     # 1. profiles with contact points (right wheel on the right rail, local frame)
     side = geometry.side
     fig, ax = plt.subplots(figsize=(8, 5))
-    ax.plot(side.rail_y_m * 1e3, side.rail_zup_m * 1e3, "k-", lw=1.2, label=f"rail {probe.rail.name}")
+    ax.plot(side.rail_y_m * 1e3, side.rail_zup_m * 1e3, "k-", lw=1.2,
+            label=f"rail {probe.rail.name}")
     wheel_z0 = side.rail_zup_m.max()
     ax.plot(side.wheel_y_m * 1e3, (wheel_z0 - (side.radius_m - geometry.setup.nominal_radius_m))
             * 1e3 + 5.0, "b-", lw=1.2, label=f"wheel {probe.wheel.name} (lifted 5 mm)")

@@ -89,7 +89,8 @@ def _plot_irregularity(irregularity: TrackIrregularity, path: Path, *, track_cla
         band = (omega >= 2 * np.pi / wavelength_max_m) & (omega <= 2 * np.pi / wavelength_min_m)
         axes[row, 1].loglog(omega[band], psd[band], lw=0.8, label="Welch estimate")
         axes[row, 1].loglog(omega[band], fra_psd(omega[band], track_class=track_class,
-                                                 component=name), "k--", label=f"FRA class {track_class}")
+                                                 component=name), "k--",
+                            label=f"FRA class {track_class}")
         axes[row, 1].set(ylabel="S (m^2 / (rad/m))")
         axes[row, 1].legend(loc="lower left")
         axes[row, 1].grid(True, which="both", alpha=0.3)

@@ -273,7 +273,7 @@ def load_route(path: str | Path) -> Alignment:
     if not path.is_file():
         names = route_names()
         raise InputError(f"{path}: route file not found; give a path or one of the names in "
-                         f"track/{closest_name(str(path), names)}: {', '.join(names)}")
+                         f"track/{closest_name(path.stem, names)}: {', '.join(names)}")
     if path.suffix.lower() == ".csv":
         return alignment_from_gis(read_gis_features(path))
     if path.suffix.lower() != ".toml":

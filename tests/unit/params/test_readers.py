@@ -116,7 +116,8 @@ def test_value_in_another_unit_is_shown_in_the_keys_unit():
 
 def test_integers_beyond_floats_and_lists_increasing():
     count = Field("count", "int", min=1, max=1000)
-    with pytest.raises(InputError, match=r"count: 100000000000\.\.\. \(401 digits\) is out of range"):
+    with pytest.raises(InputError,
+                       match=r"count: 100000000000\.\.\. \(401 digits\) is out of range"):
         check_table({"count": 10 ** 400}, [count], where="w")
     with pytest.raises(InputError, match="far too large"):
         check_table({"x": 10 ** 400}, [Field("x")], where="w")

@@ -106,7 +106,8 @@ def test_measured_file_errors_name_row_and_column(tmp_path):
     path = tmp_path / "irr.csv"
     path.write_text("s_m,left_vertical_m,right_vertical_m,left_lateral_m,right_lateral_m\n"
                     "0,0,0,0,0\n1,0,x,0,0\n")
-    with pytest.raises(InputError, match="row 3, column right_vertical_m: expected a number, got 'x'"):
+    with pytest.raises(InputError,
+                       match="row 3, column right_vertical_m: expected a number, got 'x'"):
         read_measured_irregularity(path)
     path.write_text("s_m,left_vertical_m,right_vertical_m,left_lateral_m,right_lateral_m\n"
                     "0,0,0,0,0\n0,0,0,0,0\n")
