@@ -7,8 +7,6 @@ import json
 from pathlib import Path
 
 from trainsim3d.errors import InputError
-from trainsim3d.params.outputs import writable_file
-from trainsim3d.params.textfile import read_text
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,12 +31,9 @@ def extensions_from_args(items: list[str]) -> list:
         path = Path(item)
         if path.suffix == ".json" and path.is_file():
             try:
-                data = json.loads(read_text(path))
+                data = json.loads(path.read_text())
             except json.JSONDecodeError as exc:
                 raise InputError(f"{path}: not valid JSON: {exc}") from None
-            if not isinstance(data, dict) or not isinstance(data.get("parameters", {}), dict):
-                raise InputError(f"{path}: expected a diagnosis object with 'cause' and "
-                                 "'parameters' keys, as 'trainsim3d diagnose' writes")
             cause = data.get("cause")
             if cause is None:
                 raise InputError(f"{path}: expected a diagnosis with a 'cause' key")
@@ -55,8 +50,10 @@ def run(args: argparse.Namespace) -> int:
 
     measured = load_measured_run(args.run_dir)
     extensions = extensions_from_args(args.extensions)
-    out = writable_file(args.output)
     sim = replay(measured, extensions, dt_s=args.dt)
+    out = Path(args.output)
+    if out.parent and not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
     sim.write_csv(out)
     if args.json:
         result = replay_errors(measured, sim)

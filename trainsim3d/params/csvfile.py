@@ -84,9 +84,20 @@ def read_csv_table(path: str | Path, *, expected: str = "") -> CsvTable:
 
 
 def read_csv_rows(path: str | Path, *, expected: str = "") -> tuple[list[str], list[list[str]]]:
-    """Header and data rows of a CSV file (see :func:`read_csv_table`; blank lines dropped)."""
+    """Header and rows of a CSV file, checked as :func:`read_csv_table` says.
+
+    Unlike :func:`read_csv_table`, the rows keep the csv module's empty row for each blank
+    line after the header, so that ``enumerate(rows, start=2)`` counts lines as an editor does
+    (except inside quoted fields that span lines); callers skip the empty rows.
+    """
     table = read_csv_table(path, expected=expected)
-    return table.header, table.rows
+    rows: list[list[str]] = []
+    line = 1
+    for row, row_line in zip(table.rows, table.lines):
+        rows.extend([] for _ in range(row_line - line - 1))
+        rows.append(row)
+        line = row_line + sum(cell.count("\n") for cell in row)
+    return table.header, rows
 
 
 def cell_float(text: str, *, where: str, what: str = "a number") -> float:

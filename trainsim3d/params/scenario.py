@@ -173,7 +173,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         name = c["vehicle"]
         if name not in cache:
             vehicle_ref = name if not name.endswith(".toml") else str(resolve_path(name, path))
-            cache[name] = load_vehicle(vehicle_ref, where=f"{where} [[consist]] #{i} vehicle")
+            try:
+                cache[name] = load_vehicle(vehicle_ref)
+            except InputError as exc:  # say which entry of which scenario asked for it
+                raise InputError(f"{where} [[consist]] #{i} vehicle: {exc}") from None
         spec = cache[name]
         from dataclasses import replace
 

@@ -136,23 +136,19 @@ def vehicle_names() -> list[str]:
     return sorted(p.stem for p in repo_data_dir("vehicles").glob("*.toml"))
 
 
-def find_vehicle_file(name_or_path: str | Path, *, where: str = "") -> Path:
-    """Resolve a vehicle name (``"c80"``) or a path to its file; unknown names list the valid.
-
-    *where* (for example ``"main.toml [[consist]] #2 vehicle"``) starts the error message.
-    """
+def find_vehicle_file(name_or_path: str | Path) -> Path:
+    """Resolve a vehicle name (``"c80"``) or a path to its file; unknown names list the valid."""
     path = Path(name_or_path)
-    prefix = f"{where}: " if where else ""
     if path.suffix == ".toml":
         if not path.is_file():
-            raise InputError(f"{prefix}{path}: vehicle file not found")
+            raise InputError(f"{path}: vehicle file not found")
         return path
     candidate = repo_data_dir("vehicles") / f"{name_or_path}.toml"
     if candidate.is_file():
         return candidate
     names = vehicle_names()
-    raise InputError(f"{prefix}unknown vehicle '{name_or_path}'"
-                     f"{closest_name(str(name_or_path), names)}; valid: {', '.join(names)}")
+    raise InputError(f"unknown vehicle '{name_or_path}'{closest_name(str(name_or_path), names)};"
+                     f" valid: {', '.join(names)}")
 
 
 def _table(values_x, values_f, where: str, what: str):
@@ -239,12 +235,9 @@ def _effort_table(value, points: int, notches: int, *, where: str) -> tuple:
     return tuple(out)
 
 
-def load_vehicle(name_or_path: str | Path, *, where: str = "") -> VehicleSpec:
-    """Read, check and convert a vehicle file (see the module docstring for its layout).
-
-    *where* names the place that asked for the vehicle in the error for an unknown name.
-    """
-    path = find_vehicle_file(name_or_path, where=where)
+def load_vehicle(name_or_path: str | Path) -> VehicleSpec:
+    """Read, check and convert a vehicle file (see the module docstring for its layout)."""
+    path = find_vehicle_file(name_or_path)
     raw = read_toml(path)
     # the 3-D blocks are read by the 3-D builders; here only their presence is allowed
     check_sections(raw, where=str(path), tables=LONGITUDINAL_SECTIONS,

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.errors import InputError
-from trainsim3d.params.csvfile import cell_float, read_csv_table
+from trainsim3d.params.csvfile import read_csv_rows
 from trainsim3d.params.schema import Field, check_table, read_toml
 from trainsim3d.track.gis import GisFeatures, read_gis_features
 
@@ -107,43 +107,51 @@ class MeasuredRun:
 
 
 def read_numeric_csv(path: Path, columns: tuple[str, ...], *, required: tuple[str, ...] = None
-                     ) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Read a CSV of numbers with named columns; NaN, text and missing columns are errors.
-
-    Returns the columns and each data row's line number in the file (header: line 1).
-    """
+                     ) -> dict[str, np.ndarray]:
+    """Read a CSV of numbers with named columns; NaN, text and missing columns are errors."""
     required = columns if required is None else required
-    table = read_csv_table(path, expected=",".join(columns))
-    header = table.header
+    header, rows = read_csv_rows(path, expected=",".join(columns))
     missing = [c for c in required if c not in header]
     if missing:
         raise InputError(f"{path}: missing column(s) {', '.join(missing)}; expected "
                          f"{','.join(columns)}, got {','.join(header)}")
-    present = [c for c in columns if c in header]
-    data: dict[str, list[float]] = {c: [] for c in present}
-    for r in range(len(table.rows)):
-        for c in present:
-            data[c].append(cell_float(table.cell(r, c), where=table.where(r, c),
-                                      what="a finite number"))
+    index = {c: header.index(c) for c in columns if c in header}
+    data: dict[str, list[float]] = {c: [] for c in index}
+    for row_no, row in enumerate(rows, start=2):
+        if not row or all(not cell.strip() for cell in row):
+            continue
+        for c, j in index.items():
+            cell = row[j].strip() if j < len(row) else ""
+            try:
+                value = float(cell)
+            except ValueError:
+                raise InputError(f"{path}: row {row_no}, column {c}: expected a number, "
+                                 f"got {cell!r}") from None
+            if not math.isfinite(value):
+                raise InputError(f"{path}: row {row_no}, column {c}: value is {cell!r}; "
+                                 "expected a finite number")
+            data[c].append(value)
     out = {c: np.array(vals, dtype=float) for c, vals in data.items()}
-    if not table.rows:
+    if not out or len(next(iter(out.values()))) == 0:
         raise InputError(f"{path}: no data rows")
-    return out, np.array(table.lines, dtype=int)
+    return out
 
 
-def _check_range(path, name, values, low, high, unit, lines):
+def _check_range(path, name, values, low, high, unit):
     bad = np.flatnonzero((values < low) | (values > high))
     if bad.size:
-        raise InputError(f"{path}: row {lines[bad[0]]}, column {name}: {values[bad[0]]:g} {unit} "
-                         f"is out of range; expected [{low:g}, {high:g}] {unit} (a unit mistake?)")
+        row = int(bad[0]) + 2
+        raise InputError(f"{path}: row {row}, column {name}: {values[bad[0]]:g} {unit} is out of "
+                         f"range; expected [{low:g}, {high:g}] {unit} (a unit mistake?)")
 
 
-def _check_increasing(path, name, values, lines, *, strict):
+def _check_increasing(path, name, values, *, strict):
     steps = np.diff(values)
     bad = np.flatnonzero(steps <= 0 if strict else steps < 0)
     if bad.size:
+        row = int(bad[0]) + 3
         word = "increase" if strict else "not decrease"
-        raise InputError(f"{path}: row {lines[bad[0] + 1]}, column {name}: must {word} "
+        raise InputError(f"{path}: row {row}, column {name}: must {word} "
                          f"({values[bad[0] + 1]:g} after {values[bad[0]]:g})")
 
 
@@ -188,31 +196,30 @@ def load_measured_run(path: str | Path) -> MeasuredRun:
                          f"does not exist; the train of {n_vehicles} vehicles has couplers "
                          f"1..{n_vehicles - 1}")
     track = read_gis_features(path / "track.csv")
-    controls, clines = read_numeric_csv(path / "controls.csv", CONTROL_COLUMNS)
+    controls = read_numeric_csv(path / "controls.csv", CONTROL_COLUMNS)
     cpath = path / "controls.csv"
-    _check_increasing(cpath, "km", controls["km"], clines, strict=False)
-    _check_range(cpath, "brake", controls["brake"], 0.0, 1.0, "(fraction)", clines)
-    _check_range(cpath, "speed_kmh", controls["speed_kmh"], 0.0, 400.0, "km/h", clines)
+    _check_increasing(cpath, "km", controls["km"], strict=False)
+    _check_range(cpath, "brake", controls["brake"], 0.0, 1.0, "(fraction)")
+    _check_range(cpath, "speed_kmh", controls["speed_kmh"], 0.0, 400.0, "km/h")
     for col in ("trac1_notch", "trac2_notch"):
         vals = controls[col]
         if np.any(vals != np.round(vals)):
-            k = int(np.flatnonzero(vals != np.round(vals))[0])
-            raise InputError(f"{cpath}: row {clines[k]}, column {col}: notches are whole "
-                             f"numbers, got {vals[k]:g}")
+            row = int(np.flatnonzero(vals != np.round(vals))[0]) + 2
+            raise InputError(f"{cpath}: row {row}, column {col}: notches are whole numbers, "
+                             f"got {vals[row - 2]:g}")
         max_notch = max((t["notches"] for t in types.values() if t["kind"] == "locomotive"),
                         default=0)
-        _check_range(cpath, col, vals, -max_notch, max_notch, "(notch)", clines)
-    recorded, rlines = read_numeric_csv(path / "recorded.csv", RECORD_COLUMNS,
-                                        required=RECORD_COLUMNS[:4])
+        _check_range(cpath, col, vals, -max_notch, max_notch, "(notch)")
+    recorded = read_numeric_csv(path / "recorded.csv", RECORD_COLUMNS,
+                                required=RECORD_COLUMNS[:4])
     rpath = path / "recorded.csv"
-    _check_increasing(rpath, "time_s", recorded["time_s"], rlines, strict=True)
-    _check_increasing(rpath, "distance_km", recorded["distance_km"], rlines, strict=False)
-    _check_range(rpath, "speed_kmh", recorded["speed_kmh"], -1.0, 400.0, "km/h", rlines)
-    _check_range(rpath, "coupler_A_kN", recorded["coupler_A_kN"], -20000.0, 20000.0, "kN",
-                 rlines)
+    _check_increasing(rpath, "time_s", recorded["time_s"], strict=True)
+    _check_increasing(rpath, "distance_km", recorded["distance_km"], strict=False)
+    _check_range(rpath, "speed_kmh", recorded["speed_kmh"], -1.0, 400.0, "km/h")
+    _check_range(rpath, "coupler_A_kN", recorded["coupler_A_kN"], -20000.0, 20000.0, "kN")
     if "brake_cylinder_frac" in recorded:
         _check_range(rpath, "brake_cylinder_frac", recorded["brake_cylinder_frac"], -0.1, 1.1,
-                     "(fraction)", rlines)
+                     "(fraction)")
     return MeasuredRun(
         path=path, name=top["name"], description=top["description"],
         start_position_km=start["position_km"], start_speed_kmh=start["speed_kmh"],

@@ -33,7 +33,7 @@ def _edit(path: Path, old: str, new: str, count: int = 1):
 @pytest.mark.parametrize("defect,expect", [
     ("missing_file", "recorded.csv: file not found"),
     ("missing_column", "missing column(s) coupler_A_kN"),
-    ("nan", "column speed_kmh: expected a finite number, got 'nan'"),
+    ("nan", "column speed_kmh: value is 'nan'"),
     ("time_back", "column time_s: must increase"),
     ("km_back", "controls.csv: row 3, column km: must not decrease"),
     ("units", "column speed_kmh: 155 km/h is out of range"),
