@@ -807,3 +807,16 @@ def test_contact_plot_output_in_proc(tmp_path, capsys):
 ])
 def test_unparsable_command_lines(tmp_path, capsys, argv, words):
     _expect_one_line_error(capsys, argv, words)
+
+
+@pytest.mark.slow  # about 3 s (FASTSIM curves and three figures); the root is unit-tested
+def test_contact_plot_inclined_rail_with_vertical_sides_named_like_mathtext(tmp_path, capsys):
+    # good input that crashed twice: the CONTACT test rail has vertical head sides, which lean
+    # past vertical once inclined 1:40 (a scipy traceback in the resampling), and a profile
+    # named '$x^$' made the plot titles mathtext
+    rail = tmp_path / "$x^$.prr"
+    shutil.copy(available_profiles()["R300_WIDE"], rail)
+    out = tmp_path / "out"
+    assert main(["contact", "plot", "S1002", str(rail), "-o", str(out)]) == 0, \
+        capsys.readouterr().err
+    assert len(list(out.glob("*.png"))) == 3

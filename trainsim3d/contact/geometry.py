@@ -76,8 +76,8 @@ import numba
 import numpy as np
 from scipy.optimize import brentq
 
-from trainsim3d.contact.profiles import Profile, load_profile, profile_slope_and_curvature, \
-    resample_profile
+from trainsim3d.contact.profiles import Profile, load_profile, profile_as_graph, \
+    profile_slope_and_curvature, resample_profile
 from trainsim3d.errors import InputError
 
 
@@ -149,6 +149,10 @@ def _prepare(wheel: Profile, rail: Profile, setup: WheelsetTrack, step_m: float,
     theta = setup.rail_inclination_rad
     ry = math.cos(theta) * rail.y_m + math.sin(theta) * rail.z_m
     rz = -math.sin(theta) * rail.y_m + math.cos(theta) * rail.z_m
+    # a head side that was vertical leans past vertical once inclined: trim it as the readers
+    # trim vertical ends, so that the inclined rail is still a graph z(y)
+    ry, rz = profile_as_graph(ry, rz, where=f"rail profile '{rail.name}' inclined "
+                                            f"{theta:.4g} rad")
     inclined = Profile(rail.name, "rail", ry, rz, rail.source)
     r = resample_profile(inclined, step_m=step_m)
     _, r_curv = profile_slope_and_curvature(r)

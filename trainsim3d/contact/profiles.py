@@ -85,8 +85,8 @@ class Profile:
 # checks shared by every reader
 
 
-def _as_graph(y: np.ndarray, z: np.ndarray, *, where: str, max_slope_deg: float = 89.0
-              ) -> tuple[np.ndarray, np.ndarray]:
+def profile_as_graph(y: np.ndarray, z: np.ndarray, *, where: str,
+                     max_slope_deg: float = 89.0) -> tuple[np.ndarray, np.ndarray]:
     """Turn ordered profile points into a strictly increasing graph ``z(y)``.
 
     Points must be finite. The order may be descending (it is reversed). Vertical runs at the
@@ -225,7 +225,7 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
     if int(number("spline.mirror.z", 0.0)) == 1:
         z = -z
     where = str(path)
-    y, z = _as_graph(y, z, where=where)
+    y, z = profile_as_graph(y, z, where=where)
     notes = []
     if kind == "wheel":
         y, z, flipped = _orient_wheel(y, z)
@@ -441,7 +441,7 @@ def build_profile_from_definition(path: str | Path) -> Profile:
                               start_slope=start["slope"], where=f"{where} [[gauge_side]]")
     y = np.concatenate([gauge_y[::-1], field_y[1:]])
     z = np.concatenate([gauge_z[::-1], field_z[1:]])
-    y, z = _as_graph(y, z, where=where)
+    y, z = profile_as_graph(y, z, where=where)
     back = meta["flange_back_y_mm"]
     return Profile(name=meta["name"], kind=meta["kind"], y_m=y, z_m=z,
                    source=f"{meta['source']} ({meta['exactness']})",

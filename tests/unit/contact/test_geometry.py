@@ -106,3 +106,23 @@ def test_bad_geometry_input():
         WheelsetTrack(gauge_m=-1.0)
     with pytest.raises(InputError, match="amplitude"):
         equivalent_conicity(np.linspace(-1e-3, 1e-3, 5), np.zeros(5), 5e-3)
+
+
+def test_inclined_rail_with_vertical_sides_is_trimmed_at_the_ends_only():
+    # the idealised CONTACT rail has vertical head sides; inclined 1:40 they lean past vertical
+    # and are trimmed as the readers trim vertical ends: the surface keeps its lateral extent
+    # to within the 1:40 lean of the side (31.5 mm of side height x 1/40 = 0.8 mm)
+    from trainsim3d.contact.profiles import load_profile, profile_as_graph
+
+    rail = load_profile("R300_WIDE", kind="rail")
+    theta = 1.0 / 40.0
+    y = np.cos(theta) * rail.y_m + np.sin(theta) * rail.z_m
+    z = -np.sin(theta) * rail.y_m + np.cos(theta) * rail.z_m
+    gy, gz = profile_as_graph(y, z, where="test")
+    assert np.all(np.diff(gy) > 0)
+    assert gy[0] - y.min() < 0.8e-3 and y.max() - gy[-1] < 0.8e-3
+    # the kept points are the rotated points themselves, unchanged
+    k = int(np.flatnonzero(y == gy[0])[0])
+    assert np.array_equal(gy, y[k:k + gy.size]) and np.array_equal(gz, z[k:k + gz.size])
+    geometry = ContactGeometry("S1002", "R300_WIDE", WheelsetTrack(rail_inclination_rad=theta))
+    assert np.all(np.diff(geometry.side.rail_y_m) > 0)
