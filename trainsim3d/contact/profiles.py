@@ -86,23 +86,30 @@ class Profile:
 
 
 def profile_as_graph(y: np.ndarray, z: np.ndarray, *, where: str,
-                     max_slope_deg: float = 89.0) -> tuple[np.ndarray, np.ndarray]:
+                     max_slope_deg: float = 89.0, lines: list[int] | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """Turn ordered profile points into a strictly increasing graph ``z(y)``.
 
     Points must be finite. The order may be descending (it is reversed). Vertical runs at the
     ends (flange back, rail head sides; repeated ``y``) and segments steeper than
     ``max_slope_deg`` are trimmed; a reversal of ``y`` inside the profile (an undercut that
-    is not at an end) is an error that names the row.
+    is not at an end) is an error that names the point: its line in the file when *lines*
+    (each point's line number) is given, else its number counted from 1.
     """
     if y.size < 4:
         raise InputError(f"{where}: a profile needs at least 4 points, got {y.size}")
+    labels = np.asarray(lines if lines is not None else np.arange(1, y.size + 1))
+
+    def at(k: int) -> str:
+        return f"{where}:{labels[k]}" if lines is not None else f"{where}: point {labels[k]}"
+
     bad = ~(np.isfinite(y) & np.isfinite(z))
     if bad.any():
-        row = int(np.flatnonzero(bad)[0]) + 1
-        raise InputError(f"{where}: point {row} is not a finite number (y={y[row - 1]!r}, "
-                         f"z={z[row - 1]!r}); every row needs finite y and z")
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(f"{at(k)}: not a finite number (y={y[k]!r}, z={z[k]!r}); every row "
+                         "needs finite y and z")
     if y[-1] < y[0]:
-        y, z = y[::-1], z[::-1]
+        y, z, labels = y[::-1], z[::-1], labels[::-1]
     dy = np.diff(y)
     dz = np.diff(z)
     tol = 1e-9 * max(1.0, float(np.ptp(y)))
@@ -123,16 +130,16 @@ def profile_as_graph(y: np.ndarray, z: np.ndarray, *, where: str,
     reversed_inside = np.flatnonzero(dy < -tol)
     inner = reversed_inside[(reversed_inside > lo) & (reversed_inside < hi)]
     if inner.size:
-        row = int(inner[0]) + 2
-        raise InputError(f"{where}: lateral coordinate is not monotonic at point {row} "
-                         f"(y goes from {y[row - 2]:.6g} back to {y[row - 1]:.6g}); "
-                         "give the points in order along the profile")
+        k = int(inner[0]) + 1
+        raise InputError(f"{at(k)}: lateral coordinate is not monotonic (y goes from "
+                         f"{y[k - 1]:.6g} back to {y[k]:.6g}); give the points in order along "
+                         "the profile")
     kept = hi - lo + 1
     if kept < 0.5 * y.size:
         # most of the profile is not a graph: the data are not in profile order
-        row = int(np.flatnonzero(~ok)[0]) + 2
-        raise InputError(f"{where}: lateral coordinate is not monotonic at point {row}; "
-                         "give the points in order along the profile")
+        k = int(np.flatnonzero(~ok)[0]) + 1
+        raise InputError(f"{at(k)}: lateral coordinate is not monotonic; give the points in "
+                         "order along the profile")
     return y[lo:hi + 1].copy(), z[lo:hi + 1].copy()
 
 
@@ -170,6 +177,7 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
         raise InputError(f"{path}: profile file not found")
     keys: dict[str, str] = {}
     rows: list[tuple[float, float]] = []
+    row_lines: list[int] = []
     in_points = False
     block = ""
     for lineno, raw in enumerate(read_text(path, what="profile file").splitlines(), start=1):
@@ -194,6 +202,7 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
                 raise InputError(f"{path}:{lineno}: missing z column in {line!r}; each row "
                                  "needs 'y z'")
             rows.append((values[0], values[1]))
+            row_lines.append(lineno)
             continue
         if low.endswith(".begin"):
             block = low[: -len(".begin")] + "."
@@ -209,9 +218,12 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
 
     def number(key: str, default: float) -> float:
         try:
-            return float(keys.get(key, default))
+            value = float(keys.get(key, default))
         except ValueError:
             raise InputError(f"{path}: {key} = {keys[key]!r} is not a number") from None
+        if not math.isfinite(value):
+            raise InputError(f"{path}: {key} = {keys[key]!r} is not a finite number")
+        return value
 
     factor = number("spline.units.len.f", 1000.0)
     if not factor > 0.0:
@@ -225,7 +237,7 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
     if int(number("spline.mirror.z", 0.0)) == 1:
         z = -z
     where = str(path)
-    y, z = profile_as_graph(y, z, where=where)
+    y, z = profile_as_graph(y, z, where=where, lines=row_lines)
     notes = []
     if kind == "wheel":
         y, z, flipped = _orient_wheel(y, z)

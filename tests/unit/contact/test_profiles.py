@@ -141,6 +141,23 @@ def test_bad_inputs_name_the_problem(tmp_path):
         read_profile_table(nounit, kind="rail")
 
 
+def test_simpack_errors_name_the_line_of_the_file(tmp_path):
+    # points out of order after the fourth: the first point that goes back (y = 2.5, on line 11
+    # of the file as an editor counts, comments and header included) is named, not its number 5
+    ys = [0, 1, 2, 3, 2.5, 4, 3.5, 5, 4.5, 6]
+    points = [f"{y} {0.01 * k}" for k, y in enumerate(ys)]
+    text = ("% test rail\nheader.begin\n  type = 0\nheader.end\nspline.begin\n"
+            "  point.begin\n" + "\n".join(points) + "\n  point.end\nspline.end\n")
+    path = tmp_path / "undercut.prr"
+    path.write_text(text)
+    assert text.splitlines()[11 - 1].startswith("2.5 ")
+    with pytest.raises(InputError, match=r"undercut.prr:11: lateral coordinate is not monotonic"):
+        read_simpack_profile(path)
+    path.write_text(text.replace("type = 0", "type = nan"))
+    with pytest.raises(InputError, match=r"header.type = 'nan' is not a finite number"):
+        read_simpack_profile(path)
+
+
 def test_en15302_rail_a_is_60e1_inclined_1_in_20():
     # Independent reference: the Manchester-benchmark UIC60 (60E1) file of CONTACT. Rail A of
     # EN 15302 Annex D, as transcribed (track/profiles/EN15302_RAIL_A.csv), must be that head
