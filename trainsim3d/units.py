@@ -51,7 +51,6 @@ def parse_quantity(value: object, dimension: str, *, default_unit: str, where: s
     where
         ``"file: key"`` used in error messages.
     """
-    table = _UNITS[dimension]
     if isinstance(value, bool):
         raise InputError(f"{where}: expected a number in {default_unit or 'no unit'}, "
                          f"got {value!r}")
@@ -65,23 +64,20 @@ def parse_quantity(value: object, dimension: str, *, default_unit: str, where: s
         number, unit = float(match.group(1)), match.group(2) or default_unit
     else:
         raise InputError(f"{where}: expected a number or a string with a unit, got {value!r}")
-    key = unit.strip().lower().replace(" ", "")
-    if key not in table:
-        valid = ", ".join(repr(u) for u in table if u)
-        raise InputError(f"{where}: unit '{unit}' is not a {dimension} unit; valid: {valid}")
-    result = number * table[key]
+    result = number * unit_factor(dimension, unit, where=where)
     if not math.isfinite(result):
         raise InputError(f"{where}: value {value!r} is not finite")
     return result
 
 
-def unit_factor(dimension: str, unit: str) -> float:
+def unit_factor(dimension: str, unit: str, *, where: str = "") -> float:
     """Factor from *unit* to SI in *dimension* (``unit_factor("speed", "km/h")`` is 1/3.6)."""
     table = _UNITS[dimension]
     key = unit.strip().lower().replace(" ", "")
     if key not in table:
         valid = ", ".join(repr(u) for u in table if u)
-        raise InputError(f"unit '{unit}' is not a {dimension} unit; valid: {valid}")
+        prefix = f"{where}: " if where else ""
+        raise InputError(f"{prefix}unit '{unit}' is not a {dimension} unit; valid: {valid}")
     return table[key]
 
 
