@@ -256,12 +256,12 @@ def test_control_run_of_the_small_scenario(tmp_path, capsys):
     assert capsys.readouterr().err == ""
 
 
-def test_control_gis_route_and_package_load(tmp_path):
+def test_control_gis_route_and_package_load(tmp_path, capsys):
     folder = _scenario_dir(tmp_path)
     _gis_route(folder)
-    from trainsim3d.params.scenario import load_scenario
-
-    assert load_scenario(folder / "scenario.toml").model.n_vehicles == 3
+    assert main(["run", str(folder / "scenario.toml"), "-o", str(folder / "out"),
+                 "--no-progress", "--no-plots"]) == 0
+    assert capsys.readouterr().err == ""
     run = load_measured_run(_package(tmp_path))
     assert run.vehicle_count == 4 and len(run.recorded["time_s"]) == 21
 
@@ -541,6 +541,23 @@ def test_run_output_is_an_existing_file(tmp_path, capsys):
                  "--no-progress", "--no-plots"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.splitlines()) == 1 and "out" in err, err
+
+
+@pytest.mark.xfail(strict=False, reason="fixed on branch base-struct (run's results folder)")
+def test_run_output_in_a_files_child(tmp_path, capsys):
+    folder = _scenario_dir(tmp_path)
+    blocker = _write(folder / "blocker", "a file\n")
+    _expect_one_line_error(capsys, ["run", str(folder / "scenario.toml"), "-o",
+                                    str(blocker / "out"), "--no-progress", "--no-plots"],
+                           ["-o", "blocker"])
+
+
+@pytest.mark.xfail(strict=False, reason="fixed on branch base-struct (run's results folder)")
+def test_run_output_in_proc(tmp_path, capsys):
+    folder = _scenario_dir(tmp_path)
+    _expect_one_line_error(capsys, ["run", str(folder / "scenario.toml"), "-o",
+                                    "/proc/trainsim3d-bad-input", "--no-progress",
+                                    "--no-plots"], ["-o", "/proc/trainsim3d-bad-input"])
 
 
 # --------------------------------------------------------------------------------------------
