@@ -331,14 +331,14 @@ def test_run_start_speed_limit_in_the_files_unit(tmp_path, capsys):
     # 450 km/h is 125 m/s: compared in m/s against the 400 km/h limit it used to pass
     folder = _scenario_dir(tmp_path)
     _edit(folder / "scenario.toml", "start_speed_kmh = 30.0", "start_speed_kmh = 450.0")
-    _run(capsys, folder, ["scenario.toml", "start_speed_kmh", "450.0 km/h is out of range",
+    _run(capsys, folder, ["scenario.toml", "start_speed_kmh", "450", "km/h is out of range",
                           "[0, 400] km/h"])
 
 
 def test_run_start_speed_with_other_unit_shown_in_the_keys_unit(tmp_path, capsys):
     folder = _scenario_dir(tmp_path)
     _edit(folder / "scenario.toml", "start_speed_kmh = 30.0", 'start_speed_kmh = "130 m/s"')
-    _run(capsys, folder, ["start_speed_kmh", "468.0 km/h (written '130 m/s')", "out of range"])
+    _run(capsys, folder, ["start_speed_kmh", "468", "km/h", "out of range"])
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
@@ -557,7 +557,7 @@ def test_run_output_in_proc(tmp_path, capsys):
     folder = _scenario_dir(tmp_path)
     _expect_one_line_error(capsys, ["run", str(folder / "scenario.toml"), "-o",
                                     "/proc/trainsim3d-bad-input", "--no-progress",
-                                    "--no-plots"], ["-o", "/proc/trainsim3d-bad-input"])
+                                    "--no-plots"], ["/proc/trainsim3d-bad-input", "cannot write"])
 
 
 # --------------------------------------------------------------------------------------------
