@@ -12,8 +12,8 @@ import numpy as np  # noqa: E402
 
 
 def plot_longitudinal(result, worst: dict, directory: str | Path, *, title: str = "") -> list:
-    """Write ``speed.png``, ``speed_heatmap.png``, ``coupler_heatmap.png`` and
-    ``coupler_extremes.png``.
+    """Write ``speed.png``, ``speed_heatmap.png`` and, for a train with couplers,
+    ``coupler_heatmap.png`` and ``coupler_extremes.png``.
 
     Text is drawn as typed: a scenario name with ``$`` is not read as mathtext.
     """
@@ -29,10 +29,12 @@ def _plot_longitudinal(result, worst: dict, directory: Path, *, title: str) -> l
                             directory / "speed.png", xlabel="time (s)", ylabel="speed (km/h)",
                             title=f"{title}: speed" if title else "speed"))
 
-    limit = float(np.max(np.abs(result.coupler_force_n))) / 1e3 or 1.0
     paths.append(_heatmap(result.t_s, result.speed_mps * 3.6, directory / "speed_heatmap.png",
                           title="speed along the train (km/h)", label="km/h",
                           ylabel="vehicle number (from the front)", cmap="viridis"))
+    if result.coupler_force_n.shape[1] == 0:  # a single vehicle: no coupler to draw
+        return paths
+    limit = float(np.max(np.abs(result.coupler_force_n))) / 1e3 or 1.0
     paths.append(_heatmap(result.t_s, result.coupler_force_n / 1e3,
                           directory / "coupler_heatmap.png",
                           title="coupler force along the train (kN, tension positive)",
