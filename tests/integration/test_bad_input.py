@@ -12,8 +12,8 @@ runs it through ``trainsim3d.cli.main`` in-process and checks the promise of the
 
 A few good inputs that once crashed (names that matplotlib read as mathtext) are checked to run.
 The control cases at the top show that the files built here are good before they are spoiled,
-so that each bad case fails for its defect alone. Cases that belong to other branches' work
-carry an ``xfail`` mark (``strict=False``) naming the branch, until it is merged.
+so that each bad case fails for its defect alone. The engine-side cases (``run -o``) are
+fixed in the scenario layer, the measured-run cases in the validation package.
 """
 
 from __future__ import annotations
@@ -533,7 +533,6 @@ def test_run_gis_binary_file(tmp_path, capsys):
 # run: output folder (branch base-struct writes results atomically and checks -o first)
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch base-struct (run's results folder)")
 def test_run_output_is_an_existing_file(tmp_path, capsys):
     folder = _scenario_dir(tmp_path)
     _write(folder / "out", "a file\n")
@@ -543,7 +542,6 @@ def test_run_output_is_an_existing_file(tmp_path, capsys):
     assert code == 2 and len(err.splitlines()) == 1 and "out" in err, err
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch base-struct (run's results folder)")
 def test_run_output_in_a_files_child(tmp_path, capsys):
     folder = _scenario_dir(tmp_path)
     blocker = _write(folder / "blocker", "a file\n")
@@ -552,7 +550,6 @@ def test_run_output_in_a_files_child(tmp_path, capsys):
                            ["-o", "blocker"])
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch base-struct (run's results folder)")
 def test_run_output_in_proc(tmp_path, capsys):
     folder = _scenario_dir(tmp_path)
     _expect_one_line_error(capsys, ["run", str(folder / "scenario.toml"), "-o",
@@ -594,7 +591,6 @@ def test_replay_record_row_number_counts_blank_lines(tmp_path, capsys):
     _replay(capsys, package, ["recorded.csv: row 8, column speed_kmh", "'nan'"])
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation")
 def test_replay_record_range_row_counts_blank_lines(tmp_path, capsys):
     package = _package(tmp_path)
     rec = package / "recorded.csv"
@@ -621,7 +617,6 @@ def test_replay_unknown_vehicle_type(tmp_path, capsys):
     _replay(capsys, package, ["run.toml [[consist]] #2", "'wagn'", "did you mean 'wagon'"])
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation")
 def test_replay_output_in_a_files_child(tmp_path, capsys):
     package = _package(tmp_path)
     blocker = _write(tmp_path / "blocker", "a file\n")
@@ -629,21 +624,18 @@ def test_replay_output_in_a_files_child(tmp_path, capsys):
                            ["-o", "out.csv", "is a file"])
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation")
 def test_replay_output_is_a_folder(tmp_path, capsys):
     package = _package(tmp_path)
     _expect_one_line_error(capsys, ["replay", str(package), "-o", str(tmp_path)],
                            ["-o", "is a folder"])
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation")
 def test_replay_with_file_not_utf8(tmp_path, capsys):
     package = _package(tmp_path)
     diagnosis = _write(tmp_path / "d.json", f'{{"cause": "{LATIN1}"}}', encoding="latin-1")
     _replay(capsys, package, ["d.json", "UTF-8"], "--with", str(diagnosis))
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation")
 def test_replay_with_file_not_an_object(tmp_path, capsys):
     package = _package(tmp_path)
     diagnosis = _write(tmp_path / "d.json", "[1, 2]")
@@ -651,13 +643,11 @@ def test_replay_with_file_not_an_object(tmp_path, capsys):
             str(diagnosis))
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation (--with ranges)")
 def test_replay_with_absurd_mass_scale(tmp_path, capsys):
     package = _package(tmp_path)
     _replay(capsys, package, ["mass_scale"], "--with", "vehicle_mass:mass_scale=1e-30")
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation (--with ranges)")
 def test_replay_with_nan_vehicle(tmp_path, capsys):
     package = _package(tmp_path)
     _replay(capsys, package, ["vehicle"], "--with", "locomotive_fault:vehicle=nan")
@@ -675,7 +665,6 @@ def test_diagnose_track_not_utf8(tmp_path, capsys):
     _diagnose(capsys, package, ["track.csv: line 2", "not UTF-8"])
 
 
-@pytest.mark.xfail(strict=False, reason="fixed on branch validation")
 def test_diagnose_controls_fractional_notch_row(tmp_path, capsys):
     package = _package(tmp_path)
     _edit(package / "controls.csv", "1.000,6,0", "\n1.000,6.5,0")
