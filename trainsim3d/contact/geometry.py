@@ -83,8 +83,8 @@ import numba
 import numpy as np
 from scipy.optimize import brentq
 
-from trainsim3d.contact.profiles import Profile, load_profile, profile_slope_and_curvature, \
-    resample_profile
+from trainsim3d.contact.profiles import Profile, load_profile, profile_as_graph, \
+    profile_slope_and_curvature, resample_profile
 from trainsim3d.errors import InputError
 
 
@@ -161,6 +161,10 @@ def _prepare(wheel: Profile, rail: Profile, setup: WheelsetTrack, step_m: float,
     theta = setup.rail_inclination_rad
     ry = math.cos(theta) * rail.y_m + math.sin(theta) * rail.z_m
     rz = -math.sin(theta) * rail.y_m + math.cos(theta) * rail.z_m
+    # a head side that was vertical leans past vertical once inclined: trim it as the readers
+    # trim vertical ends, so that the inclined rail is still a graph z(y)
+    ry, rz = profile_as_graph(ry, rz, where=f"rail profile '{rail.name}' inclined "
+                                            f"{theta:.4g} rad")
     inclined = Profile(rail.name, "rail", ry, rz, rail.source)
     r = resample_profile(inclined, step_m=step_m)
     _, r_curv = profile_slope_and_curvature(r)
@@ -574,7 +578,7 @@ def contact_table(geometry: ContactGeometry, y_m: np.ndarray, *,
             raise InputError("contact_table: yaw_rad must be a strictly increasing 1-D array "
                              f"of at least 2 angles (rad), got {yaw_rad!r}")
         for value in yaws:
-            check_yaw(float(value), where="contact_table")
+            check_yaw(float(value), where="contact geometry table")
     meta = {"wheel": geometry.wheel.name, "rail": geometry.rail.name,
             "wheel_left": geometry.wheel_left.name, "rail_left": geometry.rail_left.name,
             "wheelset_roll": geometry.wheelset_roll,
@@ -614,7 +618,7 @@ def equivalent_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: np.
     dr = np.asarray(delta_r_m, dtype=float)
     amps = np.atleast_1d(np.asarray(amplitude_m, dtype=float))
     if np.any(amps <= 0.0) or np.any(amps > max(abs(y[0]), abs(y[-1])) + 1e-12):
-        raise InputError(f"equivalent_conicity: amplitude must be in (0, {min(-y[0], y[-1]):g}] "
+        raise InputError(f"equivalent conicity: amplitude must be in (0, {min(-y[0], y[-1]):g}] "
                          f"m (the table range), got {amplitude_m!r}")
     t = (np.arange(720) + 0.5) * (2 * np.pi / 720)
     out = np.empty(amps.shape)

@@ -20,8 +20,18 @@ def _pyplot():
     return plt
 
 
+def _as_typed():
+    """Context in which text is drawn as typed: a route name with ``$`` is not mathtext."""
+    return _pyplot().rc_context({"text.parse_math": False})
+
+
 def plot_route(alignment: Alignment, path: str | Path, *, spacing_m: float = 1.0) -> Path:
     """Plan view, curvature, cant and vertical profile against kilometre point, to a PNG."""
+    with _as_typed():
+        return _plot_route(alignment, Path(path), spacing_m=spacing_m)
+
+
+def _plot_route(alignment: Alignment, path: Path, *, spacing_m: float) -> Path:
     plt = _pyplot()
     n = max(2, int(np.ceil(alignment.length_m / spacing_m)) + 1)
     s = np.linspace(alignment.start_m, alignment.end_m, n)
@@ -62,6 +72,15 @@ def plot_irregularity(irregularity: TrackIrregularity, path: str | Path, *, trac
     ----------
     FRA_SPECTRA
     """
+    with _as_typed():
+        return _plot_irregularity(irregularity, Path(path), track_class=track_class,
+                                  wavelength_min_m=wavelength_min_m,
+                                  wavelength_max_m=wavelength_max_m, segment_m=segment_m)
+
+
+def _plot_irregularity(irregularity: TrackIrregularity, path: Path, *, track_class: int,
+                       wavelength_min_m: float, wavelength_max_m: float,
+                       segment_m: float) -> Path:
     plt = _pyplot()
     s = irregularity.s_m
     spacing = float(s[1] - s[0])
@@ -75,7 +94,8 @@ def plot_irregularity(irregularity: TrackIrregularity, path: str | Path, *, trac
         band = (omega >= 2 * np.pi / wavelength_max_m) & (omega <= 2 * np.pi / wavelength_min_m)
         axes[row, 1].loglog(omega[band], psd[band], lw=0.8, label="Welch estimate")
         axes[row, 1].loglog(omega[band], fra_psd(omega[band], track_class=track_class,
-                                                 component=name), "k--", label=f"FRA class {track_class}")
+                                                 component=name), "k--",
+                            label=f"FRA class {track_class}")
         axes[row, 1].set(ylabel="S (m^2 / (rad/m))")
         axes[row, 1].legend(loc="lower left")
         axes[row, 1].grid(True, which="both", alpha=0.3)
