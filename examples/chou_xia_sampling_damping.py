@@ -39,12 +39,17 @@ damping is 1e-2 k; ``coupler_damping`` extension scales it; "0" is 1e-8 k, the e
 needs a positive scale). The jitter of the in-train force is the RMS over all couplers of
 the force minus its 2 s moving average (the high-pass part), and the number of sign changes
 of that high-pass part per coupler and second.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -54,10 +59,10 @@ from trainsim3d.longitudinal.solver import solve, stable_step_s
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.registry import Extension
 from trainsim3d.validation.replay import build_replay_model
-from trainsim3d.reference import shared_path
 from trainsim3d.units import G_MPS2
 
-SAMPLE = str(shared_path('measured-runs', 'sample-offset'))
+SAMPLE = str(Path(__file__).resolve().parents[1] / 'tests' / 'data' / 'measured-runs'
+             / 'sample-offset')
 OFFSET = Extension("input_offset", {"offset_km": 1.5})
 FINE_S = 0.1
 

@@ -1,4 +1,4 @@
-"""Manchester benchmark case A-2.2 against CONTACT (../shared/reference-data/contact/).
+"""Manchester benchmark case A-2.2 against CONTACT (tests/data/contact/).
 
 S1002 on UIC60 (1:40 in the file), Fz 10 kN per wheel, mu 0.3, G 82 GPa, nu 0.28, gauge 1435 mm,
 back-to-back 1360 mm, radius 460 mm, y = 0-10 mm, yaw 2.4 y mrad, V = 2 m/s. Our simplification:
@@ -18,6 +18,11 @@ With the former 2-D search (contact points at zero yaw, ``yaw_in_contact_search=
 flange FY was within 233 N and FX within 245 N, the left wheel within 90 N: taking the yaw
 (up to 24 mrad here) into the search moves the flange contact 12-17 mm ahead of the axle and
 changes these forces by up to 500 N, within the tolerances below either way.
+
+References
+----------
+MANCHESTER_CONTACT_BENCHMARK
+VOLLEBREGT_CONTACT
 """
 
 import csv
@@ -28,9 +33,8 @@ import pytest
 
 from trainsim3d.contact.geometry import ContactGeometry
 from trainsim3d.contact.wheelset import wheelset_rail_forces
-from trainsim3d.reference import shared_path
 
-DATA = shared_path('reference-data', 'contact')
+DATA = Path(__file__).resolve().parents[1] / "data" / "contact"
 MU_FZ = 0.3 * 1e4
 
 

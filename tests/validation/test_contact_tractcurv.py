@@ -1,4 +1,4 @@
-"""Traction curve of CONTACT's tractcurv case (../shared/reference-data/contact/).
+"""Traction curve of CONTACT's tractcurv case (tests/data/contact/).
 
 R 625 mm, Q 106.7 kN, V 10 m/s, a/b 0.5 (CONTACT examples/tractcurv.inp: A1 = 1/(2R),
 a/b = 0.5 -> a = 6.30 mm, b = 12.61 mm by Hertz), G 82 GPa, nu 0.28. Series: 1 exact Coulomb
@@ -23,6 +23,10 @@ Reading: without a reduction of the initial slope (CONTACT's interface layer, Po
 the laws overestimate the falling-friction curve at small creepage by up to 60 % of mu Q; at
 large creepage, where sliding dominates, they agree within 7-9 %. Polach's two reduction factors
 reproduce the whole curve once calibrated (which is how Polach's method is meant to be used).
+
+References
+----------
+VOLLEBREGT_CONTACT
 """
 
 import csv
@@ -33,9 +37,8 @@ import pytest
 
 from trainsim3d.contact.creep import creep_forces
 from trainsim3d.contact.hertz import _curvature_ratio, hertz_ellipse
-from trainsim3d.reference import shared_path
 
-REF = shared_path('reference-data', 'contact', 'contact_tractcurv_ref.csv')
+REF = Path(__file__).resolve().parents[1] / "data" / "contact" / "contact_tractcurv_ref.csv"
 FN = 106.7e3
 
 
@@ -66,7 +69,7 @@ def _errors(law, series, mu_ref, mask=None, **kw):
 
 
 def test_saturation_equals_mu_q():
-    # REFERENCES: saturation at 35.21 kN = mu Q; the data's plateau must equal it (to 4 digits)
+    # CONTACT case: saturation at 35.21 kN = mu Q; the data's plateau must equal it (to 4 digits)
     xi, ref = _series()[1]
     assert ref[-1] == pytest.approx(-0.33 * FN, rel=1e-3)
     a, b = _ellipse()

@@ -1,9 +1,13 @@
-"""Replay of the disclosed sample measured run (REFERENCES section 1, seeds/000 section 3.4).
+"""Replay of the disclosed sample measured run (CHOU_XIA_2007 section 3.4).
 
 Chou & Xia found that the handwritten control log lagged the record by 1.5 km and that
 compensating that offset fixed most of the error. The sample package reproduces that case:
 replaying it with the offset compensated must reproduce the record (speed RMSE below 0.5 km/h,
 the record's noise being about 0.15 km/h), replaying it naively must not.
+
+References
+----------
+CHOU_XIA_2007
 """
 
 from pathlib import Path
@@ -12,14 +16,12 @@ import numpy as np
 import pytest
 
 from trainsim3d.cli import main
-from trainsim3d.reference import shared_path
 from trainsim3d.errors import InputError
 from trainsim3d.validation.package import load_measured_run
 from trainsim3d.validation.registry import Extension
 from trainsim3d.validation.replay import replay, replay_errors
 
-SAMPLE = shared_path("measured-runs", "sample-offset")
-pytestmark = pytest.mark.skipif(not SAMPLE.is_dir(), reason="shared sample not present")
+SAMPLE = Path(__file__).resolve().parents[1] / "data" / "measured-runs" / "sample-offset"
 
 
 @pytest.fixture(scope="module")

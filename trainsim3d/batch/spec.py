@@ -44,7 +44,8 @@ from trainsim3d.batch import adapter
 from trainsim3d.batch.distributions import check_distribution, draw
 from trainsim3d.batch.provenance import code_version
 from trainsim3d.errors import InputError, closest_name
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import find_data_file
+from trainsim3d.params.schema import Field, check_table, read_toml
 
 SECTIONS = ("meta", "batch", "fixed", "vary", "zip", "sample", "statistics", "limits")
 FIDELITIES = ("1d", "3d", "mixed")
@@ -220,9 +221,9 @@ def find_batch_file(name_or_path: str | Path) -> Path:
     path = Path(name_or_path)
     if path.is_file():
         return path
-    candidate = repo_data_dir("scenarios") / f"{name_or_path}.toml"
-    if candidate.is_file():
-        return candidate
+    found = find_data_file("scenarios", path)  # a name along the search path
+    if found is not None:
+        return found
     raise InputError(f"{path}: batch file not found")
 
 

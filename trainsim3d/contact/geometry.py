@@ -65,6 +65,13 @@ other body), and the lead ``x_c``. The contact angle is that of the rail normal 
 cross-section, exact with yaw; the curvatures are those of the profiles at the contact point
 (with yaw the wheel's section changes by terms of order ``(psi tan(delta))^2``, below 1 % of
 ``A`` and ``B`` for a 75 deg flange at 25 mrad, not included).
+
+References
+----------
+VOLLEBREGT_CONTACT
+WANG_1984
+IWNICKI_2006
+SHABANA_2008
 """
 
 from __future__ import annotations
@@ -76,8 +83,8 @@ import numba
 import numpy as np
 from scipy.optimize import brentq
 
-from trainsim3d.contact.profiles import Profile, load_profile, profile_slope_and_curvature, \
-    resample_profile
+from trainsim3d.contact.profiles import Profile, load_profile, profile_as_graph, \
+    profile_slope_and_curvature, resample_profile
 from trainsim3d.errors import InputError
 
 
@@ -92,6 +99,11 @@ class WheelsetTrack:
     from the flange back; CONTACT's FBPOS of the benchmark).
     ``radius_left_m`` / ``radius_right_m`` give the two wheels different nominal radii (wheels
     turned to different diameters); each defaults to ``nominal_radius_m``.
+
+    References
+    ----------
+    MANCHESTER_CONTACT_BENCHMARK
+    VOLLEBREGT_CONTACT
     """
 
     nominal_radius_m: float = 0.46
@@ -149,6 +161,10 @@ def _prepare(wheel: Profile, rail: Profile, setup: WheelsetTrack, step_m: float,
     theta = setup.rail_inclination_rad
     ry = math.cos(theta) * rail.y_m + math.sin(theta) * rail.z_m
     rz = -math.sin(theta) * rail.y_m + math.cos(theta) * rail.z_m
+    # a head side that was vertical leans past vertical once inclined: trim it as the readers
+    # trim vertical ends, so that the inclined rail is still a graph z(y)
+    ry, rz = profile_as_graph(ry, rz, where=f"rail profile '{rail.name}' inclined "
+                                            f"{theta:.4g} rad")
     inclined = Profile(rail.name, "rail", ry, rz, rail.source)
     r = resample_profile(inclined, step_m=step_m)
     _, r_curv = profile_slope_and_curvature(r)
@@ -314,6 +330,10 @@ class ContactGeometry:
         reference profiles reproduce within 0.1 mm this way, against 0.35 mm with roll; see
         tests/validation/test_contact_en15302.py). The reported axle height is then the mean
         of the two sides.
+
+    References
+    ----------
+    EN_15302
     """
 
     def __init__(self, wheel: Profile | str, rail: Profile | str,
@@ -558,7 +578,7 @@ def contact_table(geometry: ContactGeometry, y_m: np.ndarray, *,
             raise InputError("contact_table: yaw_rad must be a strictly increasing 1-D array "
                              f"of at least 2 angles (rad), got {yaw_rad!r}")
         for value in yaws:
-            check_yaw(float(value), where="contact_table")
+            check_yaw(float(value), where="contact geometry table")
     meta = {"wheel": geometry.wheel.name, "rail": geometry.rail.name,
             "wheel_left": geometry.wheel_left.name, "rail_left": geometry.rail_left.name,
             "wheelset_roll": geometry.wheelset_roll,
@@ -589,12 +609,16 @@ def equivalent_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: np.
     least-squares fit of ``2 gamma y`` to ``dr(y)`` weighted as that motion visits ``y``
     (the linear-regression method of EN 15302). ``dr = r_right - r_left`` for a shift ``y`` to
     the right. Evaluated with 720 points in ``t`` (spectral accuracy for smooth ``dr``).
+
+    References
+    ----------
+    EN_15302
     """
     y = np.asarray(y_m, dtype=float)
     dr = np.asarray(delta_r_m, dtype=float)
     amps = np.atleast_1d(np.asarray(amplitude_m, dtype=float))
     if np.any(amps <= 0.0) or np.any(amps > max(abs(y[0]), abs(y[-1])) + 1e-12):
-        raise InputError(f"equivalent_conicity: amplitude must be in (0, {min(-y[0], y[-1]):g}] "
+        raise InputError(f"equivalent conicity: amplitude must be in (0, {min(-y[0], y[-1]):g}] "
                          f"m (the table range), got {amplitude_m!r}")
     t = (np.arange(720) + 0.5) * (2 * np.pi / 720)
     out = np.empty(amps.shape)
@@ -612,6 +636,10 @@ def klingel_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: float,
     r_right - r_left``) from ``y = amplitude, y' = 0`` over one period, then
     ``gamma_e = (2 pi / lambda)^2 e0 r0`` (Klingel's formula inverted; EN 15302's definition of
     the equivalent conicity from the wavelength). Independent of the harmonic linearisation.
+
+    References
+    ----------
+    EN_15302
     """
     from scipy.integrate import solve_ivp
 
@@ -676,6 +704,10 @@ def en15302_conicity(y_m: np.ndarray, delta_r_m: np.ndarray, amplitude_m: np.nda
         turning points of every amplitude asked.
     amplitude_m : float or array
         Amplitudes (m), positive.
+
+    References
+    ----------
+    EN_15302
     """
     y = np.asarray(y_m, dtype=float)
     dr = np.asarray(delta_r_m, dtype=float)

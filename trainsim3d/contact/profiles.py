@@ -22,6 +22,10 @@ Sources:
 
 Named profiles live in ``vehicles/profiles/`` (wheels) and ``track/profiles/`` (rails); see
 :func:`available_profiles` and :func:`load_profile`.
+
+References
+----------
+VOLLEBREGT_CONTACT
 """
 
 from __future__ import annotations
@@ -36,7 +40,9 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.interpolate import CubicSpline
 
 from trainsim3d.errors import InputError, unknown_name_error
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import data_folders
+from trainsim3d.params.schema import Field, check_sections, check_table, read_toml
+from trainsim3d.params.textfile import read_text
 
 PROFILE_KINDS = ("wheel", "rail")
 
@@ -83,24 +89,31 @@ class Profile:
 # checks shared by every reader
 
 
-def _as_graph(y: np.ndarray, z: np.ndarray, *, where: str, max_slope_deg: float = 89.0
-              ) -> tuple[np.ndarray, np.ndarray]:
+def profile_as_graph(y: np.ndarray, z: np.ndarray, *, where: str,
+                     max_slope_deg: float = 89.0, lines: list[int] | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """Turn ordered profile points into a strictly increasing graph ``z(y)``.
 
     Points must be finite. The order may be descending (it is reversed). Vertical runs at the
     ends (flange back, rail head sides; repeated ``y``) and segments steeper than
     ``max_slope_deg`` are trimmed; a reversal of ``y`` inside the profile (an undercut that
-    is not at an end) is an error that names the row.
+    is not at an end) is an error that names the point: its line in the file when *lines*
+    (each point's line number) is given, else its number counted from 1.
     """
     if y.size < 4:
         raise InputError(f"{where}: a profile needs at least 4 points, got {y.size}")
+    labels = np.asarray(lines if lines is not None else np.arange(1, y.size + 1))
+
+    def at(k: int) -> str:
+        return f"{where}:{labels[k]}" if lines is not None else f"{where}: point {labels[k]}"
+
     bad = ~(np.isfinite(y) & np.isfinite(z))
     if bad.any():
-        row = int(np.flatnonzero(bad)[0]) + 1
-        raise InputError(f"{where}: point {row} is not a finite number (y={y[row - 1]!r}, "
-                         f"z={z[row - 1]!r}); every row needs finite y and z")
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(f"{at(k)}: not a finite number (y={y[k]!r}, z={z[k]!r}); every row "
+                         "needs finite y and z")
     if y[-1] < y[0]:
-        y, z = y[::-1], z[::-1]
+        y, z, labels = y[::-1], z[::-1], labels[::-1]
     dy = np.diff(y)
     dz = np.diff(z)
     tol = 1e-9 * max(1.0, float(np.ptp(y)))
@@ -121,16 +134,16 @@ def _as_graph(y: np.ndarray, z: np.ndarray, *, where: str, max_slope_deg: float 
     reversed_inside = np.flatnonzero(dy < -tol)
     inner = reversed_inside[(reversed_inside > lo) & (reversed_inside < hi)]
     if inner.size:
-        row = int(inner[0]) + 2
-        raise InputError(f"{where}: lateral coordinate is not monotonic at point {row} "
-                         f"(y goes from {y[row - 2]:.6g} back to {y[row - 1]:.6g}); "
-                         "give the points in order along the profile")
+        k = int(inner[0]) + 1
+        raise InputError(f"{at(k)}: lateral coordinate is not monotonic (y goes from "
+                         f"{y[k - 1]:.6g} back to {y[k]:.6g}); give the points in order along "
+                         "the profile")
     kept = hi - lo + 1
     if kept < 0.5 * y.size:
         # most of the profile is not a graph: the data are not in profile order
-        row = int(np.flatnonzero(~ok)[0]) + 2
-        raise InputError(f"{where}: lateral coordinate is not monotonic at point {row}; "
-                         "give the points in order along the profile")
+        k = int(np.flatnonzero(~ok)[0]) + 1
+        raise InputError(f"{at(k)}: lateral coordinate is not monotonic; give the points in "
+                         "order along the profile")
     return y[lo:hi + 1].copy(), z[lo:hi + 1].copy()
 
 
@@ -162,15 +175,20 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
     1000 for mm). ``mirror.y = 1`` negates ``y``, ``mirror.z = 1`` negates ``z`` (SIMPACK
     profile file format, as read by CONTACT, Vollebregt, ``m_profile``). ``type`` 1 is a wheel,
     0 a rail; a wheel is put with its flange at negative ``y``.
+
+    References
+    ----------
+    VOLLEBREGT_CONTACT
     """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: profile file not found")
     keys: dict[str, str] = {}
     rows: list[tuple[float, float]] = []
+    row_lines: list[int] = []
     in_points = False
     block = ""
-    for lineno, raw in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+    for lineno, raw in enumerate(read_text(path, what="profile file").splitlines(), start=1):
         line = raw.strip()
         if not line or line[0] in "!%":
             continue
@@ -192,6 +210,7 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
                 raise InputError(f"{path}:{lineno}: missing z column in {line!r}; each row "
                                  "needs 'y z'")
             rows.append((values[0], values[1]))
+            row_lines.append(lineno)
             continue
         if low.endswith(".begin"):
             block = low[: -len(".begin")] + "."
@@ -207,9 +226,12 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
 
     def number(key: str, default: float) -> float:
         try:
-            return float(keys.get(key, default))
+            value = float(keys.get(key, default))
         except ValueError:
             raise InputError(f"{path}: {key} = {keys[key]!r} is not a number") from None
+        if not math.isfinite(value):
+            raise InputError(f"{path}: {key} = {keys[key]!r} is not a finite number")
+        return value
 
     factor = number("spline.units.len.f", 1000.0)
     if not factor > 0.0:
@@ -223,7 +245,7 @@ def read_simpack_profile(path: str | Path, *, name: str | None = None) -> Profil
     if int(number("spline.mirror.z", 0.0)) == 1:
         z = -z
     where = str(path)
-    y, z = _as_graph(y, z, where=where)
+    y, z = profile_as_graph(y, z, where=where, lines=row_lines)
     notes = []
     if kind == "wheel":
         y, z, flipped = _orient_wheel(y, z)
@@ -258,7 +280,7 @@ def read_profile_table(path: str | Path, *, kind: str, name: str | None = None,
     ys: list[float] = []
     zs: list[float] = []
     lines: list[int] = []
-    for lineno, raw in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+    for lineno, raw in enumerate(read_text(path, what="profile file").splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -330,14 +352,24 @@ def _strictly_increasing(y: np.ndarray, z: np.ndarray, *, where: str, lines: lis
 # --------------------------------------------------------------------------------------------
 # geometric definitions (line / arc chains)
 
+MAX_PROFILE_SIZE_MM = 500.0
+"""Largest lateral length, height or arc radius of a profile part (mm): wheel and rail
+profiles are about 150 mm wide; far larger numbers would only make huge point arrays."""
+MAX_SLOPE = 60.0
+"""Steepest line slope dz/dy accepted (about 89 degrees; the graph needs finite slopes)."""
+
 _SEGMENT_FIELDS = (
     Field("type", kind="str", choices=("line", "arc", "line_to_z")),
-    Field("length_mm", required=False, min=0.0, doc="lateral length of a line"),
-    Field("slope", required=False, doc="dz/dy of a line; default: keep the current slope"),
-    Field("radius_mm", required=False, min=0.0, min_inclusive=False),
-    Field("end_angle_deg", required=False, min=-89.9, max=89.9,
+    Field("length_mm", required=False, min=0.0, max=MAX_PROFILE_SIZE_MM, unit="mm",
+          doc="lateral length of a line"),
+    Field("slope", required=False, min=-MAX_SLOPE, max=MAX_SLOPE,
+          doc="dz/dy of a line; default: keep the current slope"),
+    Field("radius_mm", required=False, min=0.0, min_inclusive=False, max=MAX_PROFILE_SIZE_MM,
+          unit="mm"),
+    Field("end_angle_deg", required=False, min=-89.9, max=89.9, unit="deg",
           doc="slope angle atan(dz/dy) at the end of an arc"),
-    Field("z_mm", required=False, doc="line_to_z: end height"),
+    Field("z_mm", required=False, min=-MAX_PROFILE_SIZE_MM, max=MAX_PROFILE_SIZE_MM, unit="mm",
+          doc="line_to_z: end height"),
 )
 
 
@@ -400,7 +432,7 @@ _DEFINITION_META = (
     Field("source", kind="str"),
     Field("exactness", kind="str"),
     Field("licence", kind="str", required=False, default=""),
-    Field("flange_back_y_mm", required=False, max=0.0,
+    Field("flange_back_y_mm", required=False, min=-MAX_PROFILE_SIZE_MM, max=0.0, unit="mm",
           doc="wheels: y of the flange back (inner face) from the reference point"),
 )
 
@@ -417,12 +449,11 @@ def build_profile_from_definition(path: str | Path) -> Profile:
     path = Path(path)
     where = str(path)
     data = read_toml(path)
-    for key in data:
-        if key not in ("meta", "start", "field_side", "gauge_side"):
-            raise InputError(f"{where}: unknown section '{key}'; valid: meta, start, "
-                             "field_side, gauge_side")
+    check_sections(data, where=where, tables=("meta", "start"),
+                   arrays=("field_side", "gauge_side"), required=("meta",))
     meta = check_table(data.get("meta"), _DEFINITION_META, where=f"{where} [meta]")
-    start = check_table(data.get("start", {}), (Field("slope", required=False, default=0.0),),
+    start = check_table(data.get("start", {}), (Field("slope", required=False, default=0.0,
+                                                      min=-MAX_SLOPE, max=MAX_SLOPE),),
                         where=f"{where} [start]")
     field_y, field_z = _chain(list(data.get("field_side", [])), direction=1.0,
                               start_slope=start["slope"], where=f"{where} [[field_side]]")
@@ -430,7 +461,7 @@ def build_profile_from_definition(path: str | Path) -> Profile:
                               start_slope=start["slope"], where=f"{where} [[gauge_side]]")
     y = np.concatenate([gauge_y[::-1], field_y[1:]])
     z = np.concatenate([gauge_z[::-1], field_z[1:]])
-    y, z = _as_graph(y, z, where=where)
+    y, z = profile_as_graph(y, z, where=where)
     back = meta["flange_back_y_mm"]
     return Profile(name=meta["name"], kind=meta["kind"], y_m=y, z_m=z,
                    source=f"{meta['source']} ({meta['exactness']})",
@@ -452,9 +483,9 @@ def resample_profile(profile: Profile, *, step_m: float = 1e-4,
     radii much larger than it. Use 0 for analytic or already smooth profiles.
     """
     if not step_m > 0.0:
-        raise InputError(f"resample_profile: step_m must be positive, got {step_m!r}")
+        raise InputError(f"profile resampling: step_m must be positive, got {step_m!r}")
     if smoothing_length_m < 0.0:
-        raise InputError(f"resample_profile: smoothing_length_m must be >= 0, got "
+        raise InputError(f"profile smoothing: smoothing_length_m must be >= 0, got "
                          f"{smoothing_length_m!r}")
     y0, y1 = profile.span_m
     n = int(math.floor((y1 - y0) / step_m)) + 1
@@ -485,9 +516,11 @@ def profile_slope_and_curvature(profile: Profile) -> tuple[np.ndarray, np.ndarra
 # registry
 
 
-def _profile_dirs() -> dict[str, Path]:
-    return {"wheel": repo_data_dir("vehicles") / "profiles",
-            "rail": repo_data_dir("track") / "profiles"}
+def _profile_dirs() -> dict[str, tuple[Path, ...]]:
+    """The ``profiles/`` folders of wheels (``vehicles/``) and rails (``track/``) along the search
+    path of :mod:`trainsim3d.params.datapath`, first (user) folders first."""
+    return {"wheel": tuple(f / "profiles" for f in data_folders("vehicles")),
+            "rail": tuple(f / "profiles" for f in data_folders("track"))}
 
 
 _SUFFIXES = (".prw", ".prr", ".toml", ".csv", ".txt")
@@ -500,7 +533,8 @@ def available_profiles(kind: str | None = None) -> dict[str, Path]:
     ``# alias: NAME`` (tables), ``! alias: NAME`` (SIMPACK) or ``alias = "NAME"`` in ``[meta]``.
     """
     out: dict[str, Path] = {}
-    for dir_kind, folder in _profile_dirs().items():
+    folders = [(k, f) for k, dirs in _profile_dirs().items() for f in dirs]
+    for dir_kind, folder in reversed(folders):  # reversed: a user file overrides a shipped one
         if kind is not None and dir_kind != kind:
             continue
         if not folder.is_dir():
@@ -528,7 +562,7 @@ def load_profile(name_or_path: str | Path, *, kind: str | None = None,
         key = text.upper()
         if key not in registry:
             what = f"{kind} profile" if kind else "profile"
-            raise unknown_name_error(what, text, registry, where="load_profile")
+            raise unknown_name_error(what, text, registry)
         path = registry[key]
         name = key
     else:
@@ -540,9 +574,11 @@ def load_profile(name_or_path: str | Path, *, kind: str | None = None,
         profile = build_profile_from_definition(path)
     else:
         if kind is None:
-            kind = "wheel" if _profile_dirs()["wheel"] in path.resolve().parents else None
-            if kind is None and _profile_dirs()["rail"] in path.resolve().parents:
-                kind = "rail"
+            parents = path.resolve().parents
+            for dir_kind, dirs in _profile_dirs().items():
+                if any(folder.resolve() in parents for folder in dirs):
+                    kind = dir_kind
+                    break
         if kind is None:
             raise InputError(f"{path}: a plain (y, z) table needs kind='wheel' or 'rail'")
         profile = read_profile_table(path, kind=kind, name=name, length_unit=length_unit)
