@@ -115,3 +115,25 @@ def draft_key_lateral_forces_n(axial_force_n: float, theta_front_rad: float,
     front = -axial_force_n * math.sin(theta_front_rad) + shear * math.cos(theta_front_rad)
     rear = axial_force_n * math.sin(theta_rear_rad) - shear * math.cos(theta_rear_rad)
     return front, rear
+
+
+def coupler_vertical_friction_n(axial_force_n: float, relative_speed_mps: float, *,
+                                gear_engaged: bool, mu_static: float, mu_dynamic: float,
+                                switch_speed_mps: float) -> float:
+    """Vertical friction between the coupled heads (the 2016 VSD model's eqs. 10-12), in N.
+
+    Zero while the connection is inside its slack (``gear_engaged`` False: the heads do not
+    bear on each other). Otherwise, with ``N = |F|`` the axial force and ``v`` the relative
+    vertical speed of the two heads: below the switching speed ``v_r`` the friction grows
+    linearly, ``-mu_0 N v / v_r`` (static branch), above it ``-mu_d N sign(v)`` (dynamic
+    branch). The result opposes ``v`` (a force on the moving head).
+    """
+    if not (switch_speed_mps > 0.0 and mu_static >= 0.0 and mu_dynamic >= 0.0):
+        raise InputError("coupler vertical friction: expected switch speed > 0 and "
+                         "friction coefficients >= 0")
+    if not gear_engaged:
+        return 0.0
+    normal = abs(axial_force_n)
+    if abs(relative_speed_mps) < switch_speed_mps:
+        return -mu_static * normal * relative_speed_mps / switch_speed_mps
+    return -math.copysign(mu_dynamic * normal, relative_speed_mps)

@@ -25,6 +25,12 @@ of rail, lateral positions from the track centre line, ``x`` forward from the bo
                         tilt_stiffness_nm_per_rad, regularisation_radps
     [mbs.side_bearing]  half_spacing_m, preload_n, stiffness_n_per_m, friction, height_m,
                         regularisation_speed_mps
+    [mbs.coupler]       (optional) free_angle_deg, stop_stiffness_nm_per_rad, bar_mass_kg,
+                        pin_stiffness_n_per_m, pin_damping_ns_per_m, tail_radius_m,
+                        tail_stick_stiffness_n_per_m, tail_stick_damping_ns_per_m,
+                        tail_switch_speed_mps, tail_mu_stick, tail_mu_slip,
+                        vertical_mu_static, vertical_mu_dynamic, vertical_switch_speed_mps
+    [mbs.brake_shoe]    (optional) beam_contact_stiffness_n_per_m, regularisation_speed_mps
 
 Checks beyond the ranges: the parts add up to the 1-D ``[vehicle] mass_kg`` within 0.5 %, the
 bogie centres equal ``[vehicle] wheelbase_m``, the wedge does not self-lock, the heights are in
@@ -104,6 +110,29 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
                      Field("regularisation_speed_mps", min=1e-5, max=0.1, dimension="speed",
                            unit="m/s")),
 }
+OPTIONAL_SECTIONS: dict[str, tuple[Field, ...]] = {
+    "coupler": (Field("free_angle_deg", min=0.0, max=20.0),
+                Field("stop_stiffness_nm_per_rad", min=0.0, max=1e10),
+                Field("bar_mass_kg", min=1.0, max=2000.0, **_M),
+                Field("pin_stiffness_n_per_m", min=1e5, max=1e11, **_K),
+                Field("pin_damping_ns_per_m", min=0.0, max=1e8),
+                Field("tail_radius_m", min=0.01, max=1.0, **_L),
+                Field("tail_stick_stiffness_n_per_m", min=0.0, max=1e10, **_K),
+                Field("tail_stick_damping_ns_per_m", min=0.0, max=1e8),
+                Field("tail_switch_speed_mps", min=1e-6, max=1.0, dimension="speed",
+                      unit="m/s"),
+                Field("tail_mu_stick", min=0.0, max=1.0),
+                Field("tail_mu_slip", min=0.0, max=1.0),
+                Field("vertical_mu_static", min=0.0, max=1.0),
+                Field("vertical_mu_dynamic", min=0.0, max=1.0),
+                Field("vertical_switch_speed_mps", min=1e-6, max=1.0, dimension="speed",
+                      unit="m/s")),
+    "brake_shoe": (Field("beam_contact_stiffness_n_per_m", min=0.0, max=1e10, **_K),
+                   Field("regularisation_speed_mps", min=1e-5, max=1.0, dimension="speed",
+                         unit="m/s")),
+}
+"""Tables a wagon may leave out: without ``[mbs.coupler]`` it cannot be coupled in 3-D,
+without ``[mbs.brake_shoe]`` it has no brake shoes in 3-D (the builders say so)."""
 TOP = (Field("representative", "any", required=False, default=[]),)
 
 
@@ -212,6 +241,42 @@ class SideBearing:
 
 
 @dataclass(frozen=True)
+class CouplerEnd:
+    """One vehicle's coupler as the 3-D coupler model needs it (``[mbs.coupler]``).
+
+    ``free_angle_rad`` and ``stop_stiffness_nm_per_rad`` are theta_max and k_b of the rotary
+    stop; ``pin_*`` the stiffness and damping holding the bar at the draft key laterally and
+    vertically; ``tail_*`` the stick-slip friction of the coupler tail (acting at
+    ``tail_radius_m`` from the key); ``vertical_*`` the friction between the coupled heads.
+    """
+
+    free_angle_rad: float
+    stop_stiffness_nm_per_rad: float
+    bar_mass_kg: float
+    pin_stiffness_n_per_m: float
+    pin_damping_ns_per_m: float
+    tail_radius_m: float
+    tail_stick_stiffness_n_per_m: float
+    tail_stick_damping_ns_per_m: float
+    tail_switch_speed_mps: float
+    tail_mu_stick: float
+    tail_mu_slip: float
+    vertical_mu_static: float
+    vertical_mu_dynamic: float
+    vertical_switch_speed_mps: float
+
+
+@dataclass(frozen=True)
+class BrakeShoeData:
+    """3-D brake-shoe data (``[mbs.brake_shoe]``): the stiffness of a shoe against its brake
+    beam (shares the lever force between the two shoes of a beam when the wheelset yaws) and
+    the speed over which the shoe friction is regularised."""
+
+    beam_contact_stiffness_n_per_m: float
+    regularisation_speed_mps: float
+
+
+@dataclass(frozen=True)
 class MbsWagon:
     """A freight wagon's 3-D data (one vehicle file's ``[mbs]`` section), SI units."""
 
@@ -228,6 +293,8 @@ class MbsWagon:
     centre_plate: CentrePlate
     side_bearing: SideBearing
     representative: tuple[str, ...]
+    coupler: CouplerEnd | None = None
+    brake_shoe: BrakeShoeData | None = None
 
     @property
     def bogie_mass_kg(self) -> float:
@@ -263,7 +330,7 @@ def mbs_from_table(raw_file: dict, *, where: str) -> MbsWagon:
     raw = raw_file["mbs"]
     if not isinstance(raw, dict):
         raise InputError(f"{where} [mbs]: expected a table")
-    valid = tuple(SECTIONS) + tuple(f.name for f in TOP)
+    valid = tuple(SECTIONS) + tuple(OPTIONAL_SECTIONS) + tuple(f.name for f in TOP)
     for key in raw:
         if key not in valid:
             raise InputError(f"{where} [mbs]: unknown key or table '{key}'"
@@ -273,11 +340,16 @@ def mbs_from_table(raw_file: dict, *, where: str) -> MbsWagon:
         if section not in raw:
             raise InputError(f"{where}: missing table [mbs.{section}]")
         values[section] = check_table(raw[section], fields, where=f"{where} [mbs.{section}]")
+    for section, fields in OPTIONAL_SECTIONS.items():
+        if section in raw:
+            values[section] = check_table(raw[section], fields,
+                                          where=f"{where} [mbs.{section}]")
     rep = raw.get("representative", [])
     if not isinstance(rep, list) or not all(isinstance(r, str) for r in rep):
         raise InputError(f"{where} [mbs] representative: expected a list of \"section.key\" "
                          "names")
-    known = [f"{s}.{f.name}" for s, fields in SECTIONS.items() for f in fields]
+    known = [f"{s}.{f.name}" for s, fields in (*SECTIONS.items(), *OPTIONAL_SECTIONS.items())
+             for f in fields]
     for item in rep:
         if item not in known:
             raise InputError(f"{where} [mbs] representative: '{item}' is not a key"
@@ -299,9 +371,19 @@ def mbs_from_table(raw_file: dict, *, where: str) -> MbsWagon:
         wheelset=Wheelset(**v["wheelset"]), primary=PrimaryPad(**v["primary"]),
         load_springs=LoadSprings(**v["load_springs"]), wedge=wedge,
         centre_plate=CentrePlate(**v["centre_plate"]),
-        side_bearing=SideBearing(**v["side_bearing"]), representative=tuple(rep))
+        side_bearing=SideBearing(**v["side_bearing"]), representative=tuple(rep),
+        coupler=_coupler_end(v.get("coupler")),
+        brake_shoe=BrakeShoeData(**v["brake_shoe"]) if "brake_shoe" in v else None)
     _check_consistency(wagon, raw_file, where)
     return wagon
+
+
+def _coupler_end(values: dict | None) -> CouplerEnd | None:
+    if values is None:
+        return None
+    values = dict(values)
+    values["free_angle_rad"] = math.radians(values.pop("free_angle_deg"))
+    return CouplerEnd(**values)
 
 
 def _check_wedge(wedge: Wedge, where: str) -> None:
