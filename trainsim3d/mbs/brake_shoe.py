@@ -1,0 +1,326 @@
+"""Brake shoes on the wheel treads of a 3-D wagon: braking moment and wheelset restraint.
+
+Tread braking of a three-piece bogie: one shoe per wheel on a brake beam between the two
+wheelsets of the bogie, pushed onto the tread from inside to outside (from the bogie centre
+outwards), the beam hanging in the side frames. Per wheel, one six-axis element between the
+side frame of that side (marker 0) and the wheelset (marker 1), at the wheelset centre, in
+axle axes (x forward, y down, z along the axle: the spin stays on the free z rotation). The
+shoe touches the tread at ``r_s = s_in r x + side b z`` from the centre (``s_in = -1`` for the
+bogie's front wheelset, whose shoe is behind it, ``+1`` for the rear one; ``b`` the tread's
+half spacing, ``r`` the rolling radius).
+
+* **Normal force** per shoe, the block force of the 1-D engine: ``N0 = beta K_max`` with the
+  application fraction ``beta`` of the brake signal (:class:`BrakeSignal`, the 1-D engine's
+  filling law :func:`trainsim3d.forces.brakes.fill_toward`) and ``K_max`` the vehicle's
+  ``[brake] block_force_max_n`` (the rigging and cylinder of the curving-under-braking study's
+  eq. 1 and the 2016 VSD model's eq. 4, as the 1-D loader computes it).
+* **Beam restraint** (curving-under-braking study, section 3 and its Figure 6): the lever
+  pushes the beam with a constant force ``2 N0``; when the wheelset yaws by ``psi`` against the
+  side frame, the beam's two shoes share it unequally through their contact stiffness
+  ``k_c``: ``N = N0 -+ k_c b psi s_in`` (left/right), each kept in ``[0, 2 N0]``. That gives
+  the yaw moment ``-2 k_c b^2 psi`` while both shoes bear (a restraint in proportion to the
+  shoe force, capped at ``2 N0 b``), and pushes the wheelset outward with ``2 N0``
+  against its primary suspension (the closing of the longitudinal gap of Figure 6).
+* **Friction**: ``phi N`` with ``phi`` the block friction law of the vehicle
+  (:func:`trainsim3d.forces.brakes.block_friction`, on the force per block in kN and the
+  sliding speed in km/h), against the sliding velocity ``v_t`` of the wheel's surface over the
+  shoe (in the shoe's tangent plane), regularised linearly below ``v_reg``:
+  ``F_t = -phi N v_t / max(|v_t|, v_reg)``. Its moment about the axle is the braking moment
+  ``M = phi N r`` per shoe (the 2016 VSD model's eq. 12 / the curving study's eq. 1 per wheel).
+* **Reaction**: the element applies the opposite force and moment to the side frame.
+
+Energy: the shoes' dissipated work ``W = sum -F_t . v_t dt`` is accumulated once per step with
+the trapezoidal rule (:attr:`BrakeShoeHandle.work_j`), for the work balance of a braking run.
+
+References
+----------
+Curving performance of heavy haul trains under braking conditions, eq. 1, section 3, Fig. 6.
+Liu P., Wang K., Zhai W. et al., Vehicle System Dynamics 54(11), 2016, eqs. 4 and 12.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import exudyn as exu
+import exudyn.itemInterface as eii
+
+from trainsim3d.errors import InputError
+from trainsim3d.forces.brakes import BLOCK_FRICTION_LAWS, FILLING_CURVES, block_friction, \
+    fill_toward
+from trainsim3d.mbs.bogie import SIDES, axle_frame
+from trainsim3d.mbs.system import BodyHandle, MbsModel
+from trainsim3d.mbs.wheelset import WheelsetHandle
+from trainsim3d.params.mbs import BrakeShoeData
+
+
+@dataclass(frozen=True)
+class ShoeBrake:
+    """A vehicle's block-brake data (its ``[brake]`` section, as the 1-D engine reads it)."""
+
+    block_force_max_n: float
+    blocks: int
+    friction_law: str = "constant"
+    friction_constant: float = 0.3
+
+    def __post_init__(self) -> None:
+        if not (self.block_force_max_n >= 0.0 and math.isfinite(self.block_force_max_n)):
+            raise InputError(f"brake shoes: block_force_max_n = {self.block_force_max_n!r}; "
+                             "expected >= 0 N")
+        if self.friction_law not in BLOCK_FRICTION_LAWS:
+            raise InputError(f"brake shoes: block friction law '{self.friction_law}'; valid: "
+                             f"{', '.join(BLOCK_FRICTION_LAWS)}")
+
+
+class BrakeSignal:
+    """Application fraction of one vehicle's brake, stepped as the 1-D engine steps it.
+
+    ``events`` are ``(t_s, target)`` commands at the brake valve (target 0..1, emergency
+    levels above 1 allowed); they reach the vehicle ``delay_s`` later, and the fraction moves
+    toward the latest arrived target by :func:`~trainsim3d.forces.brakes.fill_toward` at
+    ``apply_rate_per_s`` / ``release_rate_per_s`` (1 / fill time, 1 / release time).
+    """
+
+    def __init__(self, events: Sequence[tuple[float, float]], *, delay_s: float = 0.0,
+                 apply_rate_per_s: float, release_rate_per_s: float,
+                 filling_curve: str = "linear") -> None:
+        if filling_curve not in FILLING_CURVES:
+            raise InputError(f"brake signal: filling curve '{filling_curve}'; valid: "
+                             f"{', '.join(FILLING_CURVES)}")
+        if not (apply_rate_per_s > 0.0 and release_rate_per_s > 0.0 and delay_s >= 0.0):
+            raise InputError("brake signal: expected apply and release rates > 0 (1/s) and a "
+                             "delay >= 0 s")
+        self.events = sorted((float(t), float(v)) for t, v in events)
+        for t, v in self.events:
+            if not (math.isfinite(t) and math.isfinite(v) and v >= 0.0):
+                raise InputError(f"brake signal: event ({t}, {v}); expected a finite time and "
+                                 "a target >= 0")
+        self.delay_s = float(delay_s)
+        self.apply_rate_per_s = float(apply_rate_per_s)
+        self.release_rate_per_s = float(release_rate_per_s)
+        self.curve = FILLING_CURVES[filling_curve]
+        self.fraction = 0.0
+        self._last_t = -math.inf
+
+    def target(self, t_s: float) -> float:
+        target = 0.0
+        for t, v in self.events:
+            if t + self.delay_s <= t_s + 1e-12:
+                target = v
+        return target
+
+    def step(self, t_s: float, dt_s: float) -> float:
+        """Advance over ``[t_s, t_s + dt_s]``; return the fraction for that step (the wheelsets
+        of a vehicle share one signal: later calls for the same step return the same)."""
+        if t_s <= self._last_t:
+            return self.fraction
+        self._last_t = t_s
+        self.fraction = float(fill_toward(self.curve, self.fraction, self.target(t_s + dt_s),
+                                          self.apply_rate_per_s, self.release_rate_per_s,
+                                          dt_s))
+        return self.fraction
+
+
+class _ShoeState:
+    def __init__(self) -> None:
+        self.normal_n = 0.0  # N0 of the current step
+        self.mu = 0.0        # block friction of the current step
+        self.power_w = 0.0   # dissipation at the start of the step
+        self.work_j = 0.0
+
+
+@dataclass(frozen=True)
+class BrakeShoeHandle:
+    """The shoes of one wheelset (``v{V}_ws{W}``)."""
+
+    wheelset: WheelsetHandle
+    side_frames: tuple[BodyHandle, BodyHandle]
+    inward_sign: float
+    _elements: tuple[int, int] = field(repr=False)
+    _laws: tuple = field(repr=False)
+    _state: _ShoeState = field(repr=False)
+
+    @property
+    def work_j(self) -> float:
+        """Work dissipated by the shoe friction since t = 0 (J), to the start of this step."""
+        return self._state.work_j
+
+    def shoe_forces_n(self, model: MbsModel) -> dict[str, tuple[float, float]]:
+        """``{side: (normal N, friction |F_t|)}`` in the current configuration."""
+        out = {}
+        for (side, _), law, obj in zip(SIDES, self._laws, self._elements):
+            d, phi, v, omega = _kinematics(model, obj)
+            normal, friction, _ = law.forces(d, phi, v, omega)
+            out[side] = (normal, float(np.linalg.norm(friction)))
+        return out
+
+    def braking_moment_nm(self, model: MbsModel) -> float:
+        """Moment of the shoe friction on the wheelset about its axle, against the spin (N m,
+        positive while braking a forward-rolling wheelset)."""
+        total = 0.0
+        for law, obj in zip(self._laws, self._elements):
+            d, phi, v, omega = _kinematics(model, obj)
+            _, friction, arm = law.forces(d, phi, v, omega)
+            moment = np.cross(arm, friction)[2]
+            spin = omega[2]
+            total += -math.copysign(1.0, spin) * moment if spin != 0.0 else abs(moment)
+        return float(total)
+
+    def sample(self, model: MbsModel) -> dict[str, float]:
+        """``v{V}_ws{W}_brake_moment_kNm`` and per side ``..._{side}_shoe_N_kN`` (normal) and
+        ``..._{side}_shoe_F_kN`` (friction)."""
+        prefix = f"v{self.wheelset.vehicle}_ws{self.wheelset.index}"
+        out = {f"{prefix}_brake_moment_kNm": 1e-3 * self.braking_moment_nm(model)}
+        for side, (normal, friction) in self.shoe_forces_n(model).items():
+            out[f"{prefix}_{side}_shoe_N_kN"] = 1e-3 * normal
+            out[f"{prefix}_{side}_shoe_F_kN"] = 1e-3 * friction
+        return out
+
+
+def _kinematics(model: MbsModel, obj: int):
+    model.assemble()
+    get = model.mbs.GetObjectOutput
+    t = exu.OutputVariableType
+    return (np.asarray(get(obj, t.DisplacementLocal)), np.asarray(get(obj, t.Rotation)),
+            np.asarray(get(obj, t.VelocityLocal)), np.asarray(get(obj, t.AngularVelocityLocal)))
+
+
+class _ShoeLaw:
+    """Forces of one shoe in the element's axle axes (x forward, y down, z axle left)."""
+
+    def __init__(self, state: _ShoeState, *, side_sign: float, inward_sign: float,
+                 radius_m: float, half_spacing_m: float, data: BrakeShoeData) -> None:
+        self.state = state
+        self.side_sign = side_sign
+        self.inward_sign = inward_sign
+        self.arm = np.array([inward_sign * radius_m, 0.0, side_sign * half_spacing_m])
+        self.k_c = data.beam_contact_stiffness_n_per_m
+        self.half_spacing_m = half_spacing_m
+        self.v_reg = data.regularisation_speed_mps
+
+    def forces(self, d, phi, v, omega):
+        """``(normal N, friction vector on the wheel, arm)`` (N, N, m) in element axes."""
+        n0 = self.state.normal_n
+        if n0 <= 0.0:
+            return 0.0, np.zeros(3), self.arm
+        # yaw of the wheelset about the track's up axis = minus the rotation about element y
+        psi = -float(phi[1])
+        # left shoe (side +1): N0 - k_c b psi s_in; right: N0 + k_c b psi s_in
+        share = self.k_c * self.half_spacing_m * psi * self.inward_sign
+        share = min(max(share, -n0), n0)
+        normal = n0 - self.side_sign * share
+        arm = self.arm + np.asarray(d, dtype=float)
+        slide = np.asarray(v, dtype=float) + np.cross(np.asarray(omega, dtype=float), self.arm)
+        slide[0] = 0.0  # tangent plane of the shoe: the normal is along x
+        speed = float(np.linalg.norm(slide))
+        friction = -self.state.mu * normal * slide / max(speed, self.v_reg)
+        return normal, friction, arm
+
+    def element_law(self, d, phi, v, omega):
+        normal, friction, arm = self.forces(d, phi, v, omega)
+        # force on the wheel: the normal pushes it outward (-s_in x) plus the friction;
+        # the wheelset (marker 1) receives minus the returned spring force and torque
+        on_wheel = np.array([-self.inward_sign * normal, 0.0, 0.0]) + friction
+        moment = np.cross(self.arm, on_wheel)
+        return (-on_wheel[0], -on_wheel[1], -on_wheel[2], -moment[0], -moment[1], -moment[2])
+
+    def power_w(self, v, omega, normal_friction) -> float:
+        slide = np.asarray(v, dtype=float) + np.cross(np.asarray(omega, dtype=float), self.arm)
+        slide[0] = 0.0
+        return float(-np.dot(normal_friction, slide))
+
+
+def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
+                    side_frames: tuple[BodyHandle, BodyHandle], inward_sign: float,
+                    brake: ShoeBrake, data: BrakeShoeData, signal: BrakeSignal
+                    ) -> BrakeShoeHandle:
+    """Add the two shoes of *wheelset* (``side_frames`` = (left, right); ``inward_sign`` -1
+    for a bogie's front wheelset, +1 for its rear one), driven by *signal*.
+
+    One block per wheel: ``brake.blocks`` must be twice the number of wheelsets the caller
+    brakes (checked by :func:`add_wagon_brake_shoes`).
+    """
+    if inward_sign not in (-1.0, 1.0):
+        raise InputError(f"brake shoes of {wheelset.body.name}: inward_sign {inward_sign!r}; "
+                         "expected -1 (front wheelset of a bogie) or +1 (rear)")
+    state = _ShoeState()
+    rot = model.rotation(wheelset.body)
+    # the wheelset's track frame as built: its body axes before any spin
+    frame = axle_frame(rot)
+    centre = model.position(wheelset.body)
+    elements, laws = [], []
+    for (side, sign), frame_body in zip(SIDES, side_frames):
+        law = _ShoeLaw(state, side_sign=sign, inward_sign=inward_sign,
+                       radius_m=wheelset.radius_m,
+                       half_spacing_m=wheelset.contact_half_spacing_m, data=data)
+        f_rot = model.rotation(frame_body)
+        m0 = model.body_marker(frame_body, f_rot.T @ (centre - model.position(frame_body)),
+                               f_rot.T @ frame)
+        m1 = model.body_marker(wheelset.body, (0.0, 0.0, 0.0), rot.T @ frame)
+
+        def user_function(mbs, t, item, displacement, rotation, velocity, angular_velocity,
+                          stiffness, damping, rot_j0, rot_j1, offset, law=law):
+            return [float(x) for x in law.element_law(displacement, rotation, velocity,
+                                                       angular_velocity)]
+
+        zero = np.zeros((6, 6)).tolist()
+        elements.append(int(model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
+            name=f"{wheelset.body.name}_{side}_shoe", markerNumbers=[m0, m1], stiffness=zero,
+            damping=zero, springForceTorqueUserFunction=user_function,
+            visualization=eii.VObjectConnectorRigidBodySpringDamper(show=False)))))
+        laws.append(law)
+    law_code = BLOCK_FRICTION_LAWS[brake.friction_law]
+    step = model.settings.step_s
+
+    def update(t_s: float) -> None:
+        # work of the step just finished: trapezoid of the power at its two ends
+        power = 0.0
+        for law, obj in zip(laws, elements):
+            d, phi, v, omega = _kinematics(model, obj)
+            _, friction, _ = law.forces(d, phi, v, omega)
+            power += law.power_w(v, omega, friction)
+        if t_s > 0.0:
+            state.work_j += 0.5 * (state.power_w + power) * step
+        fraction = signal.step(t_s, step)
+        state.normal_n = fraction * brake.block_force_max_n
+        sliding_kmh = 3.6 * abs(float(_kinematics(model, elements[0])[3][2])) * wheelset.radius_m
+        state.mu = float(block_friction(law_code, state.normal_n / 1000.0, sliding_kmh,
+                                        brake.friction_constant))
+        # the power at the start of the new step, with its forces
+        state.power_w = 0.0
+        for law, obj in zip(laws, elements):
+            d, phi, v, omega = _kinematics(model, obj)
+            _, friction, _ = law.forces(d, phi, v, omega)
+            state.power_w += law.power_w(v, omega, friction)
+
+    model.add_pre_step(update)
+    return BrakeShoeHandle(wheelset=wheelset, side_frames=tuple(side_frames),
+                           inward_sign=float(inward_sign), _elements=tuple(elements),
+                           _laws=tuple(laws), _state=state)
+
+
+def add_wagon_brake_shoes(model: MbsModel, wagon, *, brake: ShoeBrake, signal: BrakeSignal
+                          ) -> tuple[BrakeShoeHandle, ...]:
+    """Brake shoes on every wheelset of a :class:`~trainsim3d.mbs.wagon.WagonHandle` (one
+    block per wheel, beams between the wheelsets of each bogie), from its ``[mbs.brake_shoe]``
+    data and the vehicle's ``[brake]`` data (*brake*)."""
+    data = wagon.data.brake_shoe
+    if data is None:
+        raise InputError(f"wagon v{wagon.vehicle} ({wagon.name}): no [mbs.brake_shoe] table in "
+                         "its vehicle file; 3-D brake shoes need it")
+    n_wheels = 2 * len(wagon.wheelsets)
+    if brake.blocks != n_wheels:
+        raise InputError(f"wagon v{wagon.vehicle} ({wagon.name}): [brake] blocks = "
+                         f"{brake.blocks}; the 3-D shoes put one block on each of its "
+                         f"{n_wheels} wheels")
+    out = []
+    for bogie in wagon.bogies:
+        for ws, inward in zip(bogie.wheelsets, (-1.0, 1.0)):
+            out.append(add_brake_shoes(model, ws, side_frames=bogie.side_frames,
+                                       inward_sign=inward, brake=brake, data=data,
+                                       signal=signal))
+    return tuple(out)
