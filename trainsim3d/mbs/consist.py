@@ -9,18 +9,18 @@ longitudinal spring-dampers of :mod:`trainsim3d.mbs.joins` (until the 3-D couple
 holds the start speed with the PI controller of :mod:`trainsim3d.mbs.speed_control` acting at
 the end draft keys.
 
-Equilibrium before the run: a dynamic settle. The model starts from the build pose (every
-spring unstrained, wheels on the rails without load) at the start speed, every body already
-in steady curving (:func:`set_curving_velocities`), and runs ``settle_s`` with the speed held.
-The drop onto the springs (about 45 mm of load-spring travel for a loaded C80) is barely
-damped by the wedges alone (measured: +-30 mm bounce left after 1 s), and a curved start
-leaves the bodies swaying laterally and in roll (measured: sum of Y swinging between 75 % and
-125 % of its steady value 1.5 s into a run on R 400 m), so during the settle every vehicle body
-except the wheelsets gets temporary dampers against its lateral, vertical and roll motion in
-the track frame (:class:`SettleDampers`; the forward motion and yaw are not touched); they act
-fully for the first half of the settle, fade to zero by 80 % of it and are then off, so the
-last fifth of the settle and the whole run see the undisturbed model. Measured on a loaded C80 on tangent track
-at 60 km/h: wheel loads sum to 981.15 kN against its 981.0 kN weight after a 1 s settle.
+Equilibrium before the run: a dynamic settle. The model starts from the build pose (every spring
+unstrained, wheels on the rails without load) at the start speed, every body already in steady
+curving (:func:`set_curving_velocities`), and runs ``settle_s`` with the speed held. The drop
+onto the springs (about 45 mm of load-spring travel for a loaded C80) is barely damped by the
+wedges alone (measured: +-30 mm bounce left after 1 s), and a curved start leaves the bodies
+swaying laterally and in roll (measured: sum of Y swinging between 75 % and 125 % of its steady
+value 1.5 s into a run on R 400 m), so during the settle every vehicle body except the wheelsets
+gets temporary dampers against its lateral, vertical and roll motion in the track frame
+(:class:`SettleDampers`; the forward motion and yaw are not touched); they act fully for the
+first half of the settle, fade to zero by 80 % of it and are then off, so the last fifth of the
+settle and the whole run see the undisturbed model. Measured on a loaded C80 on tangent track at
+60 km/h: wheel loads sum to 981.15 kN against its 981.0 kN weight after a 1 s settle.
 
 Exudyn's static solver (Newton with the mass-proportional stabiliser, gravity in 10, 20 or 50
 load steps, stabiliser 1-100) diverged in its first load step from the unloaded build pose on
@@ -43,7 +43,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -68,6 +68,12 @@ from trainsim3d.track import read_measured_irregularity
 SETTLE_DAMPING_OMEGA_RADPS = 2.0 * math.pi * 1.0
 """Settle dampers: c = 2 omega m, critical damping of a 1 Hz mode (the car body's lower sway
 is 0.89 Hz, its bounce about 2 Hz: damping ratio 0.5 there)."""
+NEWTON_RELATIVE_TOLERANCE = 1e-4
+"""Newton's relative tolerance for consists (MbsModel's default is 1e-6). Measured on one
+loaded C80 on R 300 m at 60 km/h, 0.3 s from a curved start: 1e-6 took 6.1 Newton iterations
+per step, 1e-4 3.3 (1e-3 1.8, 1e-2 1.2); the outer wheel's Q and Y moved by 0.005 % and 0.03 %
+at 1e-4, 0.05 % and 0.3 % at 1e-3, 0.6 % and 4.5 % at 1e-2. Three C80 on zhai_ballasted track:
+9.4 -> 6.5 CPU s per simulated second."""
 SETTLE_FRAME_EVERY = 10
 """Steps between refreshes of the track frames at the settle dampers."""
 SETTLE_DAMPING_HOLD = 0.5
@@ -104,13 +110,42 @@ def wheel_rail_table(settings: Track3dSettings, *, radius_m: float) -> WheelRail
 
 def track_irregularity(settings: Track3dSettings, *, start_m: float,
                        end_m: float) -> TrackIrregularity | None:
-    """The run's irregularity from ``[track3d]``: none, an FRA realisation, or a file."""
+    """The run's irregularity from ``[track3d]``: none, an FRA realisation, or a file; faded
+    in from *start_m* over ``settings.irregularity_fade_in_m`` (:func:`fade_in`)."""
     if settings.irregularity == "none":
         return None
     if settings.irregularity == "fra":
-        return fra_irregularity(start_m, end_m, track_class=settings.fra_class,
-                                seed=settings.irregularity_seed)
-    return read_measured_irregularity(settings.irregularity)
+        irregularity = fra_irregularity(start_m, end_m, track_class=settings.fra_class,
+                                        seed=settings.irregularity_seed)
+    else:
+        irregularity = read_measured_irregularity(settings.irregularity)
+    return fade_in(irregularity, start_m=start_m, length_m=settings.irregularity_fade_in_m)
+
+
+def fade_in(irregularity: TrackIrregularity, *, start_m: float,
+            length_m: float) -> TrackIrregularity:
+    """The sampled irregularity multiplied by a raised-cosine ramp from 0 at *start_m* to 1 at
+    ``start_m + length_m`` (0 before), so a model built on the perfect centre line starts on
+    rails that are where it is and runs into the irregularity (the consist builder starts the
+    ramp just ahead of the lead vehicle). Without it an FRA class 5 realisation put a rail
+    25 mm off the centre line under a C70's wheelset at the start (its wavelengths reach 305 m)
+    and the wheelset left the contact table in the first steps; with the ramp starting behind
+    the consist (wheels on the half-faded ramp) a wheelset still left it at once on
+    zhai_ballasted track. Local defects are kept as given.
+
+        w(s) = (1 - cos(pi (s - start) / length)) / 2   on the ramp
+    """
+    if length_m <= 0.0:
+        return irregularity
+    s = np.asarray(irregularity.s_m, dtype=float)
+    x = np.clip((s - start_m) / length_m, 0.0, 1.0)
+    w = 0.5 * (1.0 - np.cos(np.pi * x))
+    return replace(irregularity, left_vertical_m=w * irregularity.left_vertical_m,
+                   right_vertical_m=w * irregularity.right_vertical_m,
+                   left_lateral_m=w * irregularity.left_lateral_m,
+                   right_lateral_m=w * irregularity.right_lateral_m,
+                   source=f"{irregularity.source} (faded in over {length_m:g} m from "
+                          f"{start_m:g} m)")
 
 
 class Consist3d:
@@ -423,19 +458,22 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     if abs(ratio - round(ratio)) > 1e-6 * max(1.0, ratio):
         raise InputError(f"{settings.where}: settle_s = {settings.settle_s:g} s is not a whole "
                          f"multiple of output_interval_s = {settings.output_interval_s:g} s")
-    model = MbsModel(settings=SolverSettings(step_s=settings.step_s))
+    model = MbsModel(settings=SolverSettings(step_s=settings.step_s,
+                                             newton_relative_tolerance=NEWTON_RELATIVE_TOLERANCE))
     # the lead body reaches start_s_m after the settle at the start speed
     lead_s = float(start_s_m) - speed_mps * settings.settle_s
     centres = [lead_s]
     for front, rear in zip(vehicles, vehicles[1:]):
         centres.append(centres[-1] - 0.5 * (front.length_m + rear.length_m))
     scene = Scene()
-    wagons = [add_wagon(model, alignment, v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps,
+    wagons = [add_wagon(model, alignment, wagon=v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps,
                         scene=scene)
               for k, (v, s) in enumerate(zip(vehicles, centres), start=1)]
-    span = (centres[-1] - vehicles[-1].length_m, float(start_s_m) + 2000.0)
-    irregularity = track_irregularity(settings, start_m=max(alignment.start_m, span[0] - 50.0),
-                                      end_m=min(alignment.end_m, span[1]))
+    # irregularities start ahead of the lead vehicle's build position and fade in from there:
+    # every wheel starts on the perfect track it was built on and runs into them
+    front_m = centres[0] + 0.5 * vehicles[0].length_m
+    irregularity = track_irregularity(settings, start_m=min(alignment.end_m, front_m),
+                                      end_m=alignment.end_m)
     rails = Rails(model, alignment, support=settings.track_model, irregularity=irregularity)
     contact_settings = WheelRailSettings(
         creep_law=settings.creep_law,
