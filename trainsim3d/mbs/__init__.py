@@ -14,8 +14,8 @@ vehicle data: :func:`build_consist`), :mod:`~trainsim3d.mbs.joins` (plain longit
 between neighbours), :mod:`~trainsim3d.mbs.speed_control` (PI speed holding at the end draft
 keys), :mod:`~trainsim3d.mbs.coupler` (couplers between 3-D vehicles: a bar between the
 draft keys, rotary stop, tail and vertical friction, longitudinal law from forces.couplers),
-:mod:`~trainsim3d.mbs.brake_shoe` (tread brake shoes and the brake signal). Builders return frozen handles; Exudyn object, node and marker indices never leave this
-package.
+:mod:`~trainsim3d.mbs.brake_shoe` (tread brake shoes and the brake signal). Builders return
+frozen handles; Exudyn object, node and marker indices never leave this package.
 
 Measured choices (Exudyn 1.13.6, a 33-body three-wagon model on this project's machines):
 

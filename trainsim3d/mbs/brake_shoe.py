@@ -103,8 +103,16 @@ class BrakeSignal:
         self.apply_rate_per_s = float(apply_rate_per_s)
         self.release_rate_per_s = float(release_rate_per_s)
         self.curve = FILLING_CURVES[filling_curve]
+        self.filling_curve = filling_curve
         self.fraction = 0.0
         self._last_t = -math.inf
+
+    def delayed(self, extra_s: float) -> "BrakeSignal":
+        """A fresh signal whose commands arrive *extra_s* later (a settle before t = 0)."""
+        return BrakeSignal(self.events, delay_s=self.delay_s + extra_s,
+                           apply_rate_per_s=self.apply_rate_per_s,
+                           release_rate_per_s=self.release_rate_per_s,
+                           filling_curve=self.filling_curve)
 
     def target(self, t_s: float) -> float:
         target = 0.0

@@ -4,8 +4,11 @@
 route so that the lead car body's centre reaches ``start_s_m`` at ``t = 0`` after a settle of
 ``settle_s`` run at the start speed; it adds, per wheelset, the wheel-rail contact element
 (:mod:`trainsim3d.mbs.wheel_rail`, one contact table per profile pair and wheel radius) on the
-rails and track masses of :mod:`trainsim3d.mbs.rails`; joins neighbours with the plain
-longitudinal spring-dampers of :mod:`trainsim3d.mbs.joins` (until the 3-D couplers exist); and
+rails and track masses of :mod:`trainsim3d.mbs.rails`; couples neighbours with the 3-D
+couplers of :mod:`trainsim3d.mbs.coupler` when the connections' draft-gear rows are given
+(``couplers=``, the rows the 1-D engine uses), else with the plain longitudinal
+spring-dampers of :mod:`trainsim3d.mbs.joins`; puts brake shoes
+(:mod:`trainsim3d.mbs.brake_shoe`) on the wagons given ``brakes=``; and
 holds the start speed with the PI controller of :mod:`trainsim3d.mbs.speed_control` acting at
 the end draft keys.
 
@@ -31,8 +34,10 @@ Histories (:meth:`Consist3d.run`) start at the end of the settle (``time_s = 0``
 ``distance_m`` (route position of the lead car body's centre), per wheel and wheelset the
 contact element's outputs (``v{V}_ws{W}_{left|right}_{Q|Y}_kN``, creepages, creep forces,
 contact positions, ``v{V}_ws{W}_y_mm``, ``v{V}_ws{W}_yaw_mrad``), per wagon its suspension
-deflections and body accelerations, ``v{V}_speed_kmh``, ``join{J}_force_kN`` and
-``speed_control_force_kN``.
+deflections and body accelerations, ``v{V}_speed_kmh``, ``join{J}_force_kN`` or the
+couplers' ``c{N}_force_kN``, ``c{N}_swing_front_deg``, ``c{N}_swing_rear_deg``,
+``c{N}_lateral_kN``, ``c{N}_lateral_rear_kN``, per braked wheelset
+``v{V}_ws{W}_brake_moment_kNm`` and its shoe forces, and ``speed_control_force_kN``.
 
 Exudyn indices stay in the handles' private fields; :meth:`Consist3d.meshes` gives the body
 shapes at the current pose for the 3-D pictures.
@@ -49,7 +54,10 @@ import numpy as np
 
 from trainsim3d.contact import ContactGeometry, WheelsetTrack
 from trainsim3d.errors import InputError
+from trainsim3d.mbs.brake_shoe import (BrakeShoeHandle, BrakeSignal, ShoeBrake,
+                                       add_wagon_brake_shoes)
 from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
+from trainsim3d.mbs.coupler import CouplerHandle, CouplerSpec, add_coupler
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
 from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.scene import Scene
@@ -160,6 +168,8 @@ class Consist3d:
         self.wagons = tuple(wagons)
         self.contacts = tuple(contacts)
         self.joins = tuple(joins)
+        self.couplers: tuple[CouplerHandle, ...] = ()
+        self.brake_shoes: tuple[BrakeShoeHandle, ...] = ()
         self.rails = rails
         self.controller = controller
         self.scene = scene
@@ -214,6 +224,10 @@ class Consist3d:
                 model.velocity(wagon.body), t))
         for k, join in enumerate(self.joins, start=1):
             out[f"join{k}_force_kN"] = 1e-3 * join_force_n(model, join)
+        for coupler in self.couplers:
+            out.update(coupler.sample(model))
+        for shoes in self.brake_shoes:
+            out.update(shoes.sample(model))
         if self.controller is not None:
             out["speed_control_force_kN"] = 1e-3 * self.controller.force_n
         return out
@@ -431,9 +445,43 @@ def _vehicle_bodies(wagon: WagonHandle):
     return out
 
 
+def _add_couplers(model: MbsModel, wagons, rows, first: int) -> list[CouplerHandle]:
+    rows = [np.asarray(r, dtype=float) for r in rows]
+    if len(rows) != len(wagons) - 1:
+        raise InputError(f"3-D consist: {len(wagons)} vehicles need {len(wagons) - 1} coupler "
+                         f"rows, got {len(rows)}")
+    out = []
+    for k, (front, rear, row) in enumerate(zip(wagons, wagons[1:], rows)):
+        for w in (front, rear):
+            if w.data.coupler is None:
+                raise InputError(f"3-D consist: wagon v{w.vehicle} ({w.name}) has no "
+                                 "[mbs.coupler] table; 3-D couplers need it")
+        spec = CouplerSpec(draft_gear_row=row, front=front.data.coupler,
+                           rear=rear.data.coupler)
+        out.append(add_coupler(model, front, rear, spec=spec, number=first + k))
+    return out
+
+
+def _add_brakes(model: MbsModel, wagons, brakes, settle_s: float) -> tuple:
+    if len(brakes) != len(wagons):
+        raise InputError(f"3-D consist: {len(wagons)} vehicles need {len(wagons)} brake "
+                         f"entries (or None), got {len(brakes)}")
+    out = []
+    for wagon, entry in zip(wagons, brakes):
+        if entry is None:
+            continue
+        brake, signal = entry
+        out.extend(add_wagon_brake_shoes(model, wagon, brake=brake,
+                                         signal=signal.delayed(settle_s)))
+    return tuple(out)
+
+
 def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
                   settings: Track3dSettings, start_s_m: float,
-                  speed_mps: float) -> Consist3d:
+                  speed_mps: float, couplers: Sequence[np.ndarray] | None = None,
+                  first_coupler: int = 1,
+                  brakes: Sequence[tuple[ShoeBrake, BrakeSignal] | None] | None = None
+                  ) -> Consist3d:
     """Build a 3-D consist: wagons, contact, rails, joins and speed holding (module docstring).
 
     Parameters
@@ -449,6 +497,14 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
         Route position of the lead car body's centre at ``t = 0`` (after the settle).
     speed_mps
         Start speed, held by the controller when ``settings.speed_control``.
+    couplers
+        The connections' draft-gear rows front to rear (``len(vehicles) - 1`` rows of
+        :mod:`trainsim3d.forces.couplers`, as the 1-D model's ``connections``): 3-D couplers
+        (every wagon needs ``[mbs.coupler]``), numbered from ``first_coupler`` as the 1-D
+        engine numbers them. ``None``: plain joins.
+    brakes
+        Per vehicle ``(ShoeBrake, BrakeSignal)`` or ``None`` (unbraked); the signals' times
+        are run times (``t = 0`` at the end of the settle).
     """
     if not vehicles:
         raise InputError("3-D consist: no vehicles")
@@ -486,8 +542,12 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
         for ws in wagon.wheelsets:
             table = wheel_rail_table(settings, radius_m=ws.radius_m)
             contacts.append(add_wheel_rail(model, ws, rails, table, settings=contact_settings))
-    joins = []
+    joins, coupler_handles = [], []
+    if couplers is not None:
+        coupler_handles = _add_couplers(model, wagons, couplers, first_coupler)
     for k, (front, rear) in enumerate(zip(wagons, wagons[1:]), start=1):
+        if couplers is not None:
+            break
         joins.append(add_longitudinal_join(
             model, f"join{k}", front_body=front.body,
             front_point_m=front.draft_key_point_m("rear"), rear_body=rear.body,
@@ -497,6 +557,9 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     consist = Consist3d(model=model, alignment=alignment, wagons=wagons, contacts=contacts,
                         joins=joins, rails=rails, controller=None, scene=scene,
                         settle_s=settings.settle_s, start_s_m=lead_s, speed_mps=speed_mps)
+    consist.couplers = tuple(coupler_handles)
+    if brakes is not None:
+        consist.brake_shoes = _add_brakes(model, wagons, brakes, settings.settle_s)
     model.add_pre_step(consist._track_lead)
     if settings.settle_s > 0.0:
         bodies = [b for w in wagons for b in _vehicle_bodies(w)]
