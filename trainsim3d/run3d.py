@@ -17,9 +17,14 @@ writes there:
 The folder is written under a temporary sibling name and renamed into place when complete, so
 an interrupted run never leaves a half-written result under the asked name.
 
+Neighbours are joined by the 3-D couplers (:mod:`trainsim3d.mbs.coupler`) with the 1-D
+engine's connection rows when every wagon has ``[mbs.coupler]`` data, else by plain joins.
+Time-triggered air-brake commands of ``[[driving]]`` brake the wagons through their brake
+shoes (:func:`brake_setups`; the run needs ``[track3d] speed_control = false``).
+
 What a 3-D run does not model yet (refused with a clear error, not ignored): locomotives in
-3-D, traction notches and air-brake applications in ``[[driving]]`` (the brake shoes and
-locomotives are the next issue's), ``[[faults]]``.
+3-D, traction notches, position-triggered or mixed service/emergency brake commands,
+``[[faults]]``.
 """
 
 from __future__ import annotations
@@ -93,9 +98,12 @@ def resolve_track3d_paths(settings, scenario_path: Path):
 def _check_schedule(scenario) -> None:
     where = f"{scenario.path}"
     for k, event in enumerate(scenario.controls, start=1):
-        if event.brake or event.emergency:
-            raise InputError(f"{where} [[driving]] #{k}: a 3-D run cannot brake yet (brake shoes "
-                             "in 3-D are the next issue); a run of wagons holds its start speed")
+        if (event.brake is not None or event.emergency) and event.time_s is None:
+            raise InputError(f"{where} [[driving]] #{k}: a 3-D run takes brake commands at a "
+                             "time (time_s), not at a position")
+        if (event.brake or event.emergency) and scenario.track3d.speed_control:
+            raise InputError(f"{where} [[driving]] #{k}: a braking 3-D run needs [track3d] "
+                             "speed_control = false (the speed holder would fight the brake)")
         if any(abs(n) > 0 for n in event.notches.values()):
             raise InputError(f"{where} [[driving]] #{k}: traction notches need locomotives, "
                              "which are not built in 3-D yet")
@@ -130,6 +138,47 @@ def consist_vehicles(scenario) -> list:
     return out
 
 
+def brake_setups(scenario) -> list:
+    """Per vehicle ``(ShoeBrake, BrakeSignal)`` from the scenario's ``[[driving]]`` brake
+    commands and ``[brakes]`` system, as the 1-D engine applies them (signal arrival at each
+    vehicle's distance from the lead at the service or emergency propagation speed; service
+    or emergency filling; the emergency cylinder level), or ``None`` without brake commands.
+    """
+    from trainsim3d.forces.brakes import signal_arrival_time_s
+    from trainsim3d.mbs.brake_shoe import BrakeSignal, ShoeBrake
+
+    events = [e for e in scenario.controls if e.brake is not None or e.emergency]
+    if not events:
+        return None
+    kinds = {bool(e.emergency) for e in events if e.brake or e.emergency}
+    if len(kinds) > 1:
+        raise InputError(f"{scenario.path} [[driving]]: a 3-D run takes either service or "
+                         "emergency brake commands, not both")
+    emergency = kinds == {True}
+    system = scenario.model.brakes
+    speed = system.emergency_speed_mps if emergency else system.service_speed_mps
+    half = [0.5 * v.length_m for v in scenario.model.vehicles]
+    centre = np.concatenate([[0.0], np.cumsum(np.add(half[:-1], half[1:]))])
+    delays = signal_arrival_time_s(centre, propagation_speed_mps=speed)
+    out = []
+    for k, (spec, delay) in enumerate(zip(scenario.model.vehicles, delays), start=1):
+        b = spec.brake
+        if b.law != "blocks":
+            raise InputError(f"{scenario.path} [[consist]]: vehicle {k} ({spec.name}) has brake "
+                             f"law '{b.law}'; 3-D brake shoes need law = \"blocks\"")
+        shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
+                         friction_law=b.block_friction,
+                         friction_constant=b.block_friction_constant)
+        fill = b.emergency_fill_time_s if emergency else b.fill_time_s
+        commands = [(e.time_s, 1.0 if e.emergency else float(e.brake)) for e in events]
+        signal = BrakeSignal(commands, delay_s=float(delay), apply_rate_per_s=1.0 / fill,
+                             release_rate_per_s=1.0 / b.release_time_s,
+                             filling_curve=b.filling_curve,
+                             level=b.emergency_level if emergency else 1.0)
+        out.append((shoe, signal))
+    return out
+
+
 def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = False,
            plots: bool = True) -> Run3dResult:
     """Build, run and (given *output_dir*) write a ``fidelity = "3d"`` scenario run."""
@@ -143,9 +192,13 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
     _check_schedule(scenario)
     vehicles = consist_vehicles(scenario)
     started = time.perf_counter()
+    couplers = None
+    if len(vehicles) > 1 and all(v.wagon.coupler is not None for v in vehicles):
+        couplers = list(scenario.model.connections)  # the 1-D engine's connection rows
     consist = build_consist(vehicles, scenario.route, settings=settings,
                             start_s_m=scenario.start_position_m,
-                            speed_mps=scenario.start_speed_mps)
+                            speed_mps=scenario.start_speed_mps, couplers=couplers,
+                            brakes=brake_setups(scenario))
     built = time.perf_counter()
     histories = consist.run(scenario.duration_s, output_interval_s=settings.output_interval_s,
                             progress=progress)

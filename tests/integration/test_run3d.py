@@ -73,7 +73,7 @@ def test_run_3d_writes_its_files_and_wheel_loads_sum_to_the_weight(tmp_path, cap
 @pytest.mark.parametrize("consist,driving,message", [
     ('vehicle = "hxd2"', "", "is a locomotive; locomotives are not built in 3-D yet"),
     ('vehicle = "c80"', '[[driving]]\nat_s = 1.0\nair_brake = "service"',
-     "[[driving]] #1: a 3-D run cannot brake yet"),
+     "[[driving]] #1: a braking 3-D run needs [track3d] speed_control = false"),
     ('vehicle = "c80"\ncount = 9', "", "9 vehicles in 3-D"),
 ])
 def test_3d_refusals_are_one_line_errors(tmp_path, capsys, consist, driving, message):

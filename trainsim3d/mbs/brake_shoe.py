@@ -9,7 +9,8 @@ shoe touches the tread at ``r_s = s_in r x + side b z`` from the centre (``s_in 
 bogie's front wheelset, whose shoe is behind it, ``+1`` for the rear one; ``b`` the tread's
 half spacing, ``r`` the rolling radius).
 
-* **Normal force** per shoe, the block force of the 1-D engine: ``N0 = beta K_max`` with the
+* **Normal force** per shoe, the block force of the 1-D engine: ``N0 = beta c K_max`` (``c``
+  the signal's level, 1 in service, the emergency cylinder level in emergency) with the
   application fraction ``beta`` of the brake signal (:class:`BrakeSignal`, the 1-D engine's
   filling law :func:`trainsim3d.forces.brakes.fill_toward`) and ``K_max`` the vehicle's
   ``[brake] block_force_max_n`` (the rigging and cylinder of the curving-under-braking study's
@@ -83,11 +84,12 @@ class BrakeSignal:
     levels above 1 allowed); they reach the vehicle ``delay_s`` later, and the fraction moves
     toward the latest arrived target by :func:`~trainsim3d.forces.brakes.fill_toward` at
     ``apply_rate_per_s`` / ``release_rate_per_s`` (1 / fill time, 1 / release time).
+    ``level`` scales the block force as the 1-D engine's emergency cylinder level does.
     """
 
     def __init__(self, events: Sequence[tuple[float, float]], *, delay_s: float = 0.0,
                  apply_rate_per_s: float, release_rate_per_s: float,
-                 filling_curve: str = "linear") -> None:
+                 filling_curve: str = "linear", level: float = 1.0) -> None:
         if filling_curve not in FILLING_CURVES:
             raise InputError(f"brake signal: filling curve '{filling_curve}'; valid: "
                              f"{', '.join(FILLING_CURVES)}")
@@ -99,6 +101,10 @@ class BrakeSignal:
             if not (math.isfinite(t) and math.isfinite(v) and v >= 0.0):
                 raise InputError(f"brake signal: event ({t}, {v}); expected a finite time and "
                                  "a target >= 0")
+        if not (level > 0.0 and math.isfinite(level)):
+            raise InputError(f"brake signal: level {level!r}; expected > 0 (1 for service, the "
+                             "vehicle's emergency_level in emergency)")
+        self.level = float(level)
         self.delay_s = float(delay_s)
         self.apply_rate_per_s = float(apply_rate_per_s)
         self.release_rate_per_s = float(release_rate_per_s)
@@ -112,7 +118,7 @@ class BrakeSignal:
         return BrakeSignal(self.events, delay_s=self.delay_s + extra_s,
                            apply_rate_per_s=self.apply_rate_per_s,
                            release_rate_per_s=self.release_rate_per_s,
-                           filling_curve=self.filling_curve)
+                           filling_curve=self.filling_curve, level=self.level)
 
     def target(self, t_s: float) -> float:
         target = 0.0
@@ -294,7 +300,7 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
         if t_s > 0.0:
             state.work_j += 0.5 * (state.power_w + power) * step
         fraction = signal.step(t_s, step)
-        state.normal_n = fraction * brake.block_force_max_n
+        state.normal_n = fraction * signal.level * brake.block_force_max_n
         sliding_kmh = 3.6 * abs(float(_kinematics(model, elements[0])[3][2])) * wheelset.radius_m
         state.mu = float(block_friction(law_code, state.normal_n / 1000.0, sliding_kmh,
                                         brake.friction_constant))

@@ -24,8 +24,8 @@ resistance costs no speed.
 The force of a step is computed from the state at the start of that step (explicit, one step
 late); at omega dt = 5e-4 this lag is negligible.
 
-The controller is off while the driving schedule brakes (a braked 3-D run needs the brake
-shoes of the next issue; :mod:`trainsim3d.run3d` refuses such schedules until then).
+A braked 3-D run does not hold its speed: :mod:`trainsim3d.run3d` refuses a braking
+schedule with the controller on.
 
 References
 ----------

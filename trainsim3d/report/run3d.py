@@ -1,4 +1,4 @@
-"""Files of a 3-D run: ``wheels.csv``, PNG plots of the main histories and ``report.html``.
+"""Files of a 3-D run: ``wheels.csv`` (and ``couplers3d.csv`` with 3-D couplers), PNG plots of the main histories and ``report.html``.
 
 Histories are ``{column: 1-D array}`` with ``time_s`` and ``distance_m`` first and the per-wheel
 and per-wheelset columns in the output naming (``v{V}_ws{W}_{left|right}_{Q|Y}_kN``,
@@ -195,6 +195,11 @@ def write_3d_run(out: Path, histories: Mapping[str, np.ndarray], metrics: dict, 
     try:
         write_wheels_csv(histories, tmp / "wheels.csv")
         files = ["wheels.csv", "metrics.json"]
+        coupler_columns = _columns(histories, r"c\d+_")
+        if coupler_columns:
+            subset = {k: histories[k] for k in (*FIRST_COLUMNS, *coupler_columns)}
+            write_wheels_csv(subset, tmp / "couplers3d.csv")
+            files.append("couplers3d.csv")
         if plots:
             from trainsim3d.report.scene3d import export_glb, render_png
 
