@@ -78,6 +78,9 @@ def rotary_stop_moment_nm(angle_rad, *, free_angle_rad: float, stiffness_nm_per_
     free angle, zero within it (acts against the swing: the caller applies ``-moment``)."""
     if not (free_angle_rad >= 0.0 and stiffness_nm_per_rad >= 0.0):
         raise InputError("rotary stop: free angle and stiffness must be >= 0")
+    if isinstance(angle_rad, float):  # scalar path (the 3-D element calls it per iteration)
+        excess = abs(angle_rad) - free_angle_rad
+        return math.copysign(stiffness_nm_per_rad * excess, angle_rad) if excess > 0.0 else 0.0
     a = np.asarray(angle_rad, dtype=float)
     excess = np.abs(a) - free_angle_rad
     return np.where(excess > 0.0, stiffness_nm_per_rad * np.sign(a) * excess, 0.0)

@@ -169,7 +169,7 @@ class BrakeShoeHandle:
         for (side, _), law, obj in zip(SIDES, self._laws, self._elements):
             d, phi, v, omega = _kinematics(model, obj)
             normal, friction, _ = law.forces(d, phi, v, omega)
-            out[side] = (normal, float(np.linalg.norm(friction)))
+            out[side] = (normal, math.hypot(friction[1], friction[2]))
         return out
 
     def braking_moment_nm(self, model: MbsModel) -> float:
@@ -179,7 +179,7 @@ class BrakeShoeHandle:
         for law, obj in zip(self._laws, self._elements):
             d, phi, v, omega = _kinematics(model, obj)
             _, friction, arm = law.forces(d, phi, v, omega)
-            moment = np.cross(arm, friction)[2]
+            moment = arm[0] * friction[1] - arm[1] * friction[0]
             spin = omega[2]
             total += -math.copysign(1.0, spin) * moment if spin != 0.0 else abs(moment)
         return float(total)
@@ -211,41 +211,50 @@ class _ShoeLaw:
         self.state = state
         self.side_sign = side_sign
         self.inward_sign = inward_sign
-        self.arm = np.array([inward_sign * radius_m, 0.0, side_sign * half_spacing_m])
+        self.arm = (inward_sign * radius_m, 0.0, side_sign * half_spacing_m)
         self.k_c = data.beam_contact_stiffness_n_per_m
         self.half_spacing_m = half_spacing_m
         self.v_reg = data.regularisation_speed_mps
 
     def forces(self, d, phi, v, omega):
-        """``(normal N, friction vector on the wheel, arm)`` (N, N, m) in element axes."""
+        """``(normal N, friction vector on the wheel, arm)`` (N, N, m) in element axes.
+
+        Plain scalar arithmetic (no numpy per call): the law runs in every Newton iteration
+        and Jacobian column of 24 elements per wagon.
+        """
         n0 = self.state.normal_n
         if n0 <= 0.0:
-            return 0.0, np.zeros(3), self.arm
+            return 0.0, (0.0, 0.0, 0.0), self.arm
         # yaw of the wheelset about the track's up axis = minus the rotation about element y
-        psi = -float(phi[1])
-        # left shoe (side +1): N0 - k_c b psi s_in; right: N0 + k_c b psi s_in
-        share = self.k_c * self.half_spacing_m * psi * self.inward_sign
+        share = -self.k_c * self.half_spacing_m * float(phi[1]) * self.inward_sign
         share = min(max(share, -n0), n0)
         normal = n0 - self.side_sign * share
-        arm = self.arm + np.asarray(d, dtype=float)
-        slide = np.asarray(v, dtype=float) + np.cross(np.asarray(omega, dtype=float), self.arm)
-        slide[0] = 0.0  # tangent plane of the shoe: the normal is along x
-        speed = float(np.linalg.norm(slide))
-        friction = -self.state.mu * normal * slide / max(speed, self.v_reg)
-        return normal, friction, arm
+        # sliding of the wheel surface at the shoe, in the shoe's tangent plane (y, z): the
+        # normal is along x, so the x component is left out
+        ax, _, az = self.arm
+        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        sy = float(v[1]) + wz * ax - wx * az
+        sz = float(v[2]) + wx * 0.0 - wy * ax
+        speed = math.sqrt(sy * sy + sz * sz)
+        scale = -self.state.mu * normal / max(speed, self.v_reg)
+        return normal, (0.0, scale * sy, scale * sz), self.arm
 
     def element_law(self, d, phi, v, omega):
-        normal, friction, arm = self.forces(d, phi, v, omega)
+        normal, (_, fy, fz), (ax, ay, az) = self.forces(d, phi, v, omega)
         # force on the wheel: the normal pushes it outward (-s_in x) plus the friction;
         # the wheelset (marker 1) receives minus the returned spring force and torque
-        on_wheel = np.array([-self.inward_sign * normal, 0.0, 0.0]) + friction
-        moment = np.cross(self.arm, on_wheel)
-        return (-on_wheel[0], -on_wheel[1], -on_wheel[2], -moment[0], -moment[1], -moment[2])
+        fx = -self.inward_sign * normal
+        mx = ay * fz - az * fy
+        my = az * fx - ax * fz
+        mz = ax * fy - ay * fx
+        return (-fx, -fy, -fz, -mx, -my, -mz)
 
-    def power_w(self, v, omega, normal_friction) -> float:
-        slide = np.asarray(v, dtype=float) + np.cross(np.asarray(omega, dtype=float), self.arm)
-        slide[0] = 0.0
-        return float(-np.dot(normal_friction, slide))
+    def power_w(self, v, omega, friction) -> float:
+        ax, _, az = self.arm
+        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        sy = float(v[1]) + wz * ax - wx * az
+        sz = float(v[2]) - wy * ax
+        return -(friction[1] * sy + friction[2] * sz)
 
 
 def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
@@ -290,26 +299,25 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
     law_code = BLOCK_FRICTION_LAWS[brake.friction_law]
     step = model.settings.step_s
 
-    def update(t_s: float) -> None:
-        # work of the step just finished: trapezoid of the power at its two ends
-        power = 0.0
-        for law, obj in zip(laws, elements):
-            d, phi, v, omega = _kinematics(model, obj)
+    def power(kinematics) -> float:
+        total = 0.0
+        for law, (d, phi, v, omega) in zip(laws, kinematics):
             _, friction, _ = law.forces(d, phi, v, omega)
-            power += law.power_w(v, omega, friction)
+            total += law.power_w(v, omega, friction)
+        return total
+
+    def update(t_s: float) -> None:
+        kinematics = [_kinematics(model, obj) for obj in elements]
+        # work of the step just finished: trapezoid of the power at its two ends (the power
+        # at its end with its forces, before they change)
         if t_s > 0.0:
-            state.work_j += 0.5 * (state.power_w + power) * step
+            state.work_j += 0.5 * (state.power_w + power(kinematics)) * step
         fraction = signal.step(t_s, step)
         state.normal_n = fraction * signal.level * brake.block_force_max_n
-        sliding_kmh = 3.6 * abs(float(_kinematics(model, elements[0])[3][2])) * wheelset.radius_m
+        sliding_kmh = 3.6 * abs(float(kinematics[0][3][2])) * wheelset.radius_m
         state.mu = float(block_friction(law_code, state.normal_n / 1000.0, sliding_kmh,
                                         brake.friction_constant))
-        # the power at the start of the new step, with its forces
-        state.power_w = 0.0
-        for law, obj in zip(laws, elements):
-            d, phi, v, omega = _kinematics(model, obj)
-            _, friction, _ = law.forces(d, phi, v, omega)
-            state.power_w += law.power_w(v, omega, friction)
+        state.power_w = power(kinematics)  # the start of the new step, with its forces
 
     model.add_pre_step(update)
     return BrakeShoeHandle(wheelset=wheelset, side_frames=tuple(side_frames),

@@ -289,7 +289,7 @@ def _pin_law(state: _CouplerState, data: CouplerEnd, *, front: bool):
         fy = k * d[1] + c * v[1]
         fz = k * d[2] + c * v[2]
         # rotary stop: moment on the bar -M_stop, so the spring torque is +M_stop
-        mz = float(rotary_stop_moment_nm(phi[2], free_angle_rad=data.free_angle_rad,
+        mz = float(rotary_stop_moment_nm(float(phi[2]), free_angle_rad=data.free_angle_rad,
                                          stiffness_nm_per_rad=data.stop_stiffness_nm_per_rad))
         tail_moment, _ = tail.moment(compression, phi[2], omega[2])
         mz -= tail_moment
