@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from trainsim3d.cli import main
+from trainsim3d.params.scenario import load_scenario
 from trainsim3d.units import G_MPS2
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -82,3 +83,34 @@ def test_3d_refusals_are_one_line_errors(tmp_path, capsys, consist, driving, mes
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0] and "one_c80.toml" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_run_3d_two_wagons_couplers_and_emergency_brake(tmp_path):
+    """Two coupled C80 under an emergency application at t = 0: couplers3d.csv has the coupler
+    columns, and each shoe presses with the 1-D engine's block force beta c K_max."""
+    path = _scenario(tmp_path, consist='vehicle = "c80"\ncount = 2',
+                     driving='[[driving]]\nat_s = 0.0\nair_brake = "emergency"', duration=0.3)
+    text = path.read_text().replace("settle_s = 1.0", "settle_s = 0.5\nspeed_control = false")
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-o", str(out), "--no-progress"]) == 0
+    with (out / "couplers3d.csv").open() as f:
+        rows = list(csv.reader(f))
+    assert {"time_s", "c1_force_kN", "c1_swing_front_deg", "c1_swing_rear_deg",
+            "c1_lateral_kN"} <= set(rows[0])
+    with (out / "wheels.csv").open() as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    last = dict(zip(header, data[-1]))
+    # c80: K_max 18.5 kN, emergency level 1.17, exponential filling to 95 % in 8 s, so
+    # beta(t) = 1 - exp(-3 t / 8) from the signal's arrival, at the lead wagon at once and at
+    # the second one 12 m / (the emergency propagation speed) later; the sample at t shows the
+    # step from t to t + 0.5 ms (0.2 % more fill at t = 0.3 s), hence 1 %
+    speed = load_scenario(path).model.brakes.emergency_speed_mps
+    for v in (1, 2):
+        beta = 1.0 - np.exp(-3.0 * (0.3 - (v - 1) * 12.0 / speed) / 8.0)
+        for w in range(1, 5):
+            for side in ("left", "right"):
+                assert last[f"v{v}_ws{w}_{side}_shoe_N_kN"] == pytest.approx(
+                    18.5 * 1.17 * beta, rel=1e-2)
+            assert last[f"v{v}_ws{w}_brake_moment_kNm"] > 0.0
