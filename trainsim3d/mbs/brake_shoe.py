@@ -16,12 +16,18 @@ half spacing, ``r`` the rolling radius).
   ``[brake] block_force_max_n`` (the rigging and cylinder of the curving-under-braking study's
   eq. 1 and the 2016 VSD model's eq. 4, as the 1-D loader computes it).
 * **Beam restraint** (curving-under-braking study, section 3 and its Figure 6): the lever
-  pushes the beam with a constant force ``2 N0``; when the wheelset yaws by ``psi`` against the
-  side frame, the beam's two shoes share it unequally through their contact stiffness
-  ``k_c``: ``N = N0 -+ k_c b psi s_in`` (left/right), each kept in ``[0, 2 N0]``. That gives
-  the yaw moment ``-2 k_c b^2 psi`` while both shoes bear (a restraint in proportion to the
-  shoe force, capped at ``2 N0 b``), and pushes the wheelset outward with ``2 N0``
-  against its primary suspension (the closing of the longitudinal gap of Figure 6).
+  pushes the beam with a constant force ``2 N0``; the beam floats along the track, its ends
+  guided by the two side frames. When the tread points move toward their shoes by different
+  amounts ``a_l``, ``a_r`` relative to the side frames (the wheelset yawing by ``psi`` against
+  them: ``a = -+ s_in b psi``), the two shoes share ``2 N0`` unequally through their contact
+  stiffness ``k_c``: ``N_l,r = N0 +- k_c (a_l - a_r) / 2``, each kept in ``[0, 2 N0]``. That
+  gives the yaw moment ``-2 k_c b^2 psi`` while both shoes bear (a restraint in proportion to
+  the shoe force, capped at ``2 N0 b``), and pushes the wheelset outward with ``2 N0``
+  against its primary suspension (the closing of the longitudinal gap of Figure 6). The share
+  is taken from the state at the start of each step and held over it (explicit: the two
+  shoes are separate elements; at ``omega h`` = 0.09 for the shoes' yaw stiffness on a
+  wheelset the lag is negligible). Measured: taking each shoe's yaw against its own side
+  frame instead unloaded one shoe entirely on the R 300 m curve (the bogie's warp).
 * **Friction**: ``phi N`` with ``phi`` the block friction law of the vehicle
   (:func:`trainsim3d.forces.brakes.block_friction`, on the force per block in kN and the
   sliding speed in km/h), against the sliding velocity ``v_t`` of the wheel's surface over the
@@ -143,6 +149,7 @@ class _ShoeState:
     def __init__(self) -> None:
         self.normal_n = 0.0  # N0 of the current step
         self.mu = 0.0        # block friction of the current step
+        self.share_n = 0.0   # N_left - N0 = N0 - N_right of the current step
         self.power_w = 0.0   # dissipation at the start of the step
         self.work_j = 0.0
 
@@ -225,10 +232,7 @@ class _ShoeLaw:
         n0 = self.state.normal_n
         if n0 <= 0.0:
             return 0.0, (0.0, 0.0, 0.0), self.arm
-        # yaw of the wheelset about the track's up axis = minus the rotation about element y
-        share = -self.k_c * self.half_spacing_m * float(phi[1]) * self.inward_sign
-        share = min(max(share, -n0), n0)
-        normal = n0 - self.side_sign * share
+        normal = n0 + self.side_sign * self.state.share_n  # the beam's split, per step
         # sliding of the wheel surface at the shoe, in the shoe's tangent plane (y, z): the
         # normal is along x, so the x component is left out
         ax, _, az = self.arm
@@ -238,6 +242,12 @@ class _ShoeLaw:
         speed = math.sqrt(sy * sy + sz * sz)
         scale = -self.state.mu * normal / max(speed, self.v_reg)
         return normal, (0.0, scale * sy, scale * sz), self.arm
+
+    def approach_m(self, d, phi) -> float:
+        """How far the tread point at this shoe has moved toward the shoe since built,
+        relative to this side's side frame (which guides the beam's end), m."""
+        along = float(d[0]) + self.side_sign * self.half_spacing_m * float(phi[1])
+        return self.inward_sign * along
 
     def element_law(self, d, phi, v, omega):
         normal, (_, fy, fz), (ax, ay, az) = self.forces(d, phi, v, omega)
@@ -314,6 +324,11 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
             state.work_j += 0.5 * (state.power_w + power(kinematics)) * step
         fraction = signal.step(t_s, step)
         state.normal_n = fraction * signal.level * brake.block_force_max_n
+        # the beam floats along the track: only the difference of the two approaches loads
+        # one shoe more than the other, N_l,r = N0 +- k_c (a_l - a_r) / 2, within [0, 2 N0]
+        left, right = (law.approach_m(k[0], k[1]) for law, k in zip(laws, kinematics))
+        share = 0.5 * data.beam_contact_stiffness_n_per_m * (left - right)
+        state.share_n = min(max(share, -state.normal_n), state.normal_n)
         sliding_kmh = 3.6 * abs(float(kinematics[0][3][2])) * wheelset.radius_m
         state.mu = float(block_friction(law_code, state.normal_n / 1000.0, sliding_kmh,
                                         brake.friction_constant))

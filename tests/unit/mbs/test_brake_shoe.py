@@ -39,6 +39,7 @@ def _rig(*, braked: bool, spin_radps: float, yaw_torque_nm: float = 0.0):
         pos = np.array([0.0, sign * BOX_M, RADIUS_M])
         sf = model.add_rigid_body(f"sf_{side}", mass_kg=500.0, inertia_kgm2=(50, 300, 300),
                                   position_m=pos, gravity=False)
+        # 1e9: stiffer ground springs (1e10, 1e11) stopped Newton in the first steps
         model.add_spring_to_ground(sf, stiffness=(1e9,) * 6, damping=(1e6,) * 3 + (1e4,) * 3)
         # primary: longitudinal k_x, stiff laterally and vertically, free spin (element z)
         add_spring_damper(model, (sf, body), name=f"primary_{side}", point_m=pos,
@@ -76,10 +77,7 @@ def test_braking_moment_spin_down_and_work_balance():
     # (and the shoes' 1 % share, below)
     assert moment == pytest.approx(2.0 * MU * BLOCK_N * RADIUS_M, rel=1e-2)
     out = shoes.sample(model)
-    # each shoe shares by the wheelset's yaw against its own side frame; the shoe reactions
-    # (18.5 kN, 1 m inboard of each side frame's centre) yaw the two side frames oppositely
-    # by about 2e-5 rad on their 1e9 N m/rad ground springs, which moves k_c b psi = 0.1-0.3
-    # kN per shoe: each within 1 % of N0
+    # each shoe within 1 % of N0: the braked, spinning wheelset yaws by micro-radians
     for side in ("left", "right"):
         assert out[f"v1_ws1_{side}_shoe_N_kN"] == pytest.approx(BLOCK_N / 1e3, rel=1e-2)
     # spin: the fraction ramps linearly to 1 in 0.1 s, then holds: the lost spin is
@@ -106,10 +104,16 @@ def test_shoes_restrain_wheelset_yaw_in_proportion_to_contact_stiffness():
         model.solve(0.5)
         r = model.rotation(ws.body)
         yaws[braked] = math.atan2(-r[0, 1], r[1, 1])  # axle's turn about the vertical
-    # free: T / k_primary; braked: T / (k_primary + 2 k_c b^2) while both shoes bear
-    # (k_c b psi = 0.25 kN < N0 = 18.5 kN); 1 %: the residual decay after 0.5 s
+    # free: T / k_primary (1 %: the residual decay after 0.5 s). Braked: T / (k_primary +
+    # 2 k_c b^2) while both shoes bear (k_c b psi = 0.7 kN < N0 = 18.5 kN), with the beam's
+    # ends guided by side frames that give: the unequal shoe reactions move and yaw them on
+    # their 1e9 N/m and N m/rad ground springs (at the 1 m lever), in series with k_c: about
+    # 2 k_c / 1e9 = 4 % from translation and yaw plus 1.5 % from their yaw in the measured
+    # relative rotation; measured 3 % softer. 6 % bounds it; the shoes still take half the
+    # yaw stiffness, a restraint far outside that tolerance
     assert yaws[False] == pytest.approx(torque / k_primary, rel=1e-2)
-    assert yaws[True] == pytest.approx(torque / (k_primary + k_shoes), rel=1e-2)
+    assert yaws[True] == pytest.approx(torque / (k_primary + k_shoes), rel=6e-2)
+    assert yaws[True] < 0.6 * yaws[False]
 
 
 def test_brake_signal_and_bad_input():
