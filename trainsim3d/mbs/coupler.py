@@ -35,8 +35,10 @@ converged configuration. Inside the step the longitudinal force is *linearly imp
 law's force at the start of the step plus its tangent stiffness and damping (one-sided
 differences on a scratch copy of the state) times the change of gap and rate since then.
 Measured: evaluating the law itself inside Newton stopped the solver when the slack closed
-(the dead band's damping term makes the force jump from 0 to ``d * rate``: no root). The tail and vertical friction use the axial force committed at the start
-of the step as their normal force (one step, 0.5 ms, of lag).
+(the dead band's damping term makes the force jump from 0 to ``d * rate``: no root). The
+tail and vertical friction use the axial force committed at the start of the step as their
+normal force (one step, 0.5 ms, of lag). Measured: a vertical-friction switching speed of
+0.005 m/s stopped Newton when the slack closed under 1 MN; the wagon files use 0.05 m/s.
 
 End couplers of a group (:func:`add_end_coupler`): the far end prescribed as a longitudinal
 force ``force_n(t)`` (tension positive: pulling the vehicle outward) at the key, along the

@@ -1,4 +1,5 @@
-"""Files of a 3-D run: ``wheels.csv`` (and ``couplers3d.csv`` with 3-D couplers), PNG plots of the main histories and ``report.html``.
+"""Files of a 3-D run: ``wheels.csv`` (and ``couplers3d.csv`` with 3-D couplers), PNG plots
+of the main histories and ``report.html``.
 
 Histories are ``{column: 1-D array}`` with ``time_s`` and ``distance_m`` first and the per-wheel
 and per-wheelset columns in the output naming (``v{V}_ws{W}_{left|right}_{Q|Y}_kN``,
