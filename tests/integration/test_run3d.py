@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from trainsim3d.cli import main
-from trainsim3d.params.scenario import load_scenario
+from trainsim3d.scenario import load_scenario
 from trainsim3d.units import G_MPS2
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -98,7 +98,7 @@ def test_c70_curving_r500_against_the_published_band(tmp_path):
     lower Y/Q. What must hold whatever the profiles is the ordering the test shows (outer Y
     and Y/Q above the inner ones, both wheel loads within 20 % of the static 115 kN) and the
     sign of Y (the outer rail pushes the wheelset to the curve's centre)."""
-    from trainsim3d.params.scenario import load_scenario
+    from trainsim3d.scenario import load_scenario
     from trainsim3d.run3d import run_3d
 
     sc = load_scenario("scenarios/c70_curving_r500.toml")
