@@ -46,7 +46,7 @@ def main() -> int:
     vehicle = ConsistVehicle(name="c80", wagon=load_mbs_wagon("c80"),
                              length_m=load_vehicle("c80").length_m)
     t0 = time.perf_counter()
-    consist = build_consist([vehicle] * args.wagons, route, settings=settings, start_s_m=560.0,
+    consist = build_consist([vehicle] * args.wagons, route, settings=settings, start_s_m=3310.0,
                             speed_mps=60.0 / 3.6)
     built = time.perf_counter() - t0
     contact_time = consist.time_contacts()

@@ -48,7 +48,7 @@ def _run(variant: str, settle_s: float, duration_s: float) -> dict[str, str]:
                                                 release_rate_per_s=1 / b.release_time_s,
                                                 filling_curve=b.filling_curve))] * 3)
     t0 = time.perf_counter()
-    consist = build_consist([vehicle] * 3, route, settings=settings, start_s_m=560.0,
+    consist = build_consist([vehicle] * 3, route, settings=settings, start_s_m=3310.0,
                             speed_mps=60.0 / 3.6, **extra)
     built = time.perf_counter() - t0
     t1, c1 = time.perf_counter(), time.process_time()

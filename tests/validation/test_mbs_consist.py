@@ -54,10 +54,10 @@ def _run(route_name, speed_kmh, start_m, *, settle_s, duration_s, vehicle="c80")
 # (about 30 s each), the other two in the slow suite.
 CASES = [
     pytest.param("curve_r400_h100_l80", 39.0, 480.0, id="R400-excess-39kmh"),
-    pytest.param("curve_r300", 62.0, 520.0, id="R300-deficiency-62kmh"),
+    pytest.param("curve_r300", 62.0, 3270.0, id="R300-deficiency-62kmh"),
     pytest.param("curve_r400_h100_l80", 72.0, 480.0, id="R400-deficiency-72kmh",
                  marks=pytest.mark.slow),
-    pytest.param("curve_r300", 34.0, 520.0, id="R300-excess-34kmh", marks=pytest.mark.slow),
+    pytest.param("curve_r300", 34.0, 3270.0, id="R300-excess-34kmh", marks=pytest.mark.slow),
 ]
 
 

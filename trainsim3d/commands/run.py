@@ -20,12 +20,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from trainsim3d.errors import TrainsimError
     from trainsim3d.params.overrides import parse_assignments
     from trainsim3d.scenario import load_scenario, run_scenario
 
     overrides = parse_assignments(args.overrides)
-    scenario = load_scenario(args.scenario, overrides=overrides)
-    if scenario.fidelity == "3d":
+    try:
+        scenario = load_scenario(args.scenario, overrides=overrides)
+    except TrainsimError:
+        scenario = None  # run_scenario reports it, saying what the output folder still holds
+    if scenario is not None and scenario.fidelity == "3d":
         return _run_3d(scenario, args)
     done = run_scenario(args.scenario, overrides=overrides, output_dir=args.output_dir,
                         progress=not args.no_progress, plots=not args.no_plots)

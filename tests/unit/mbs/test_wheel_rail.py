@@ -207,8 +207,8 @@ def test_wheelset_follows_a_vertical_rail_irregularity(coarse_table):
 
 
 @pytest.mark.parametrize("route_name, s0_m, speed_mps", [
-    ("curve_r300", 290.0, 20.0),   # V^2/R - g sin(phi) = +0.68 m/s^2 (cant deficiency)
-    ("curve_r300", 305.0, 8.0),    # -0.44 m/s^2 (cant excess)
+    ("curve_r300", 3040.0, 20.0),   # V^2/R - g sin(phi) = +0.68 m/s^2 (cant deficiency)
+    ("curve_r300", 3055.0, 8.0),   # -0.44 m/s^2 (cant excess)
     ("curve_r500", 285.0, 22.0),   # +0.45 m/s^2
     ("curve_r500", 295.0, 8.0),    # -0.40 m/s^2
 ])
