@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from trainsim3d.errors import InputError
-from trainsim3d.forces.coupler_lateral import (draft_key_lateral_forces_n,
+from trainsim3d.forces.coupler_lateral import (coupler_vertical_friction_n,
+                                               draft_key_lateral_forces_n,
                                                rotary_stop_moment_nm, steady_curve_swing_angle_rad,
                                                swing_angles_rad, tail_friction_n)
 
@@ -88,3 +89,31 @@ def test_tail_friction_sticks_then_slips_at_mu_fc():
     assert not stick and f == pytest.approx(-0.15e6)
     f, stick = tail_friction_n(1e6, 0.0, -0.01, **kw)  # fast: slipping against the motion
     assert not stick and f == pytest.approx(0.15e6)
+
+
+def test_rotary_stop_scalar_path_equals_the_array_path():
+    """The scalar shortcut (used per Newton iteration in 3-D) gives eq. 3 exactly as the
+    vectorised form does, on both sides of the free angle and both signs."""
+    angles = [-0.2, -0.05, -0.01, 0.0, 0.01, 0.05, 0.2]
+    array = rotary_stop_moment_nm(np.array(angles), free_angle_rad=0.04,
+                                  stiffness_nm_per_rad=2e7)
+    for angle, expected in zip(angles, array):
+        assert rotary_stop_moment_nm(angle, free_angle_rad=0.04,
+                                     stiffness_nm_per_rad=2e7) == pytest.approx(expected,
+                                                                              abs=1e-6)
+    assert rotary_stop_moment_nm(0.2, free_angle_rad=0.04,
+                                 stiffness_nm_per_rad=2e7) == pytest.approx(2e7 * 0.16)
+
+
+def test_vertical_friction_branches():
+    """Eqs. 10-12 as built: nothing inside the slack; below the switching speed the static
+    branch mu_0 |F| v / v_r; above it mu_d |F|; always against the relative speed."""
+    kw = dict(mu_static=0.2, mu_dynamic=0.15, switch_speed_mps=0.05)
+    assert coupler_vertical_friction_n(-1e6, 0.01, gear_engaged=False, **kw) == 0.0
+    assert coupler_vertical_friction_n(-1e6, 0.01, gear_engaged=True, **kw) == \
+        pytest.approx(-0.2 * 1e6 * 0.01 / 0.05)
+    assert coupler_vertical_friction_n(5e5, -0.2, gear_engaged=True, **kw) == \
+        pytest.approx(0.15 * 5e5)
+    with pytest.raises(InputError, match="switch speed"):
+        coupler_vertical_friction_n(1.0, 0.0, gear_engaged=True, mu_static=0.2,
+                                    mu_dynamic=0.1, switch_speed_mps=0.0)
