@@ -75,16 +75,12 @@ def _git_revision() -> str:
         return "unknown"
 
 
-PATH_SUFFIXES = (".toml", ".csv", ".prw", ".prr", ".txt", ".dat")
-
-
-def check_track3d_names(settings: Track3dSettings, *, base_dir=None) -> None:
+def check_track3d_names(settings: Track3dSettings) -> None:
     """Check the names in *settings* against the registries: track support models (a name of
     ``trainsim3d.track.TRACK_MODELS`` or a ``.toml`` path), profiles (registered names or
     existing files), creep laws (``trainsim3d.contact.FAST_LAWS``), irregularity files.
 
-    Here, in the 3-D runner, not in params/: the registries live in track/ and contact/,
-    which sit above params/ in the module table.
+    It lives here, not in params/, because params/ stays below track/ and contact/.
     """
     from trainsim3d.contact import FAST_LAWS, available_profiles
     from trainsim3d.errors import closest_name
@@ -111,23 +107,6 @@ def check_track3d_names(settings: Track3dSettings, *, base_dir=None) -> None:
                          "or an existing measured-irregularity file")
 
 
-def resolve_track3d_paths(settings, scenario_path: Path):
-    """``[track3d]`` values that are file names, resolved relative to the scenario file (then
-    the repository root), like every other path of a scenario."""
-    from dataclasses import replace
-
-    from trainsim3d.scenario import resolve_path
-
-    def fix(value: str) -> str:
-        return str(resolve_path(value, Path(scenario_path))) \
-            if value.lower().endswith(PATH_SUFFIXES) else value
-
-    return replace(settings, track_model=fix(settings.track_model),
-                   irregularity=fix(settings.irregularity),
-                   wheel_profiles=tuple(fix(v) for v in settings.wheel_profiles),
-                   rail_profiles=tuple(fix(v) for v in settings.rail_profiles))
-
-
 def _check_schedule(scenario) -> None:
     where = f"{scenario.path}"
     for k, event in enumerate(scenario.controls, start=1):
@@ -148,12 +127,12 @@ def _check_schedule(scenario) -> None:
 def consist_vehicles(scenario) -> list:
     """The scenario's vehicles as :class:`trainsim3d.mbs.ConsistVehicle` (``[mbs]`` data)."""
     from trainsim3d.params.mbs import load_mbs_wagon
-    from trainsim3d.scenario import resolve_path
 
     names = []
     for entry in scenario.raw["consist"]:
         name = entry["vehicle"]
-        ref = str(resolve_path(name, scenario.path)) if name.endswith(".toml") else name
+        local = Path(scenario.path).parent / name  # a path relative to the scenario file
+        ref = str(local) if name.endswith(".toml") and local.is_file() else name
         names.extend([ref] * int(entry.get("count", 1)))
     from trainsim3d.mbs import ConsistVehicle
 
@@ -220,7 +199,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
 
     if scenario.fidelity != "3d" or scenario.track3d is None:
         raise InputError(f"{scenario.path}: run_3d needs [scenario] fidelity = '3d'")
-    settings = resolve_track3d_paths(scenario.track3d, scenario.path)
+    settings = scenario.track3d
     check_track3d_names(settings)
     _check_schedule(scenario)
     vehicles = consist_vehicles(scenario)

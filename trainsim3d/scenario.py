@@ -15,8 +15,8 @@ Layout of a scenario file::
     [scenario]   route (a route name or path, see trainsim3d.track.load_route),
                  start_km or start_m (lead vehicle's centre), start_speed_kmh, duration_s,
                  output_interval_s, grade_sampling ("length_average" | "centre"), dt_s,
-                 fidelity ("1d" the longitudinal pass, "3d" every vehicle as a 3-D multibody
-                 model for one to a few vehicles; "mixed" is a later stage)
+                 fidelity ("1d"; "3d": every vehicle as a 3-D multibody model, run by
+                 trainsim3d.run3d; "mixed" is a later stage)
     [brakes]     system ("ecp" | "pneumatic"), service_propagation_mps,
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
@@ -29,6 +29,7 @@ Layout of a scenario file::
                  at the same time or kilometre point may not set the same item differently
     [[faults]]   vehicle (1-based), from_s/to_s and/or from_km/to_km: a locomotive that gives
                  no traction or dynamic brake in that interval
+    [track3d]    settings of 3-D runs (trainsim3d.params.track3d), read when fidelity = "3d"
     [window]     kept for the 3-D stages (read there)
 
 Paths are relative to the scenario file, then to the repository root. The run must fit on
@@ -68,7 +69,7 @@ from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
 from trainsim3d.params.overrides import apply_overrides, split_overrides
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
-from trainsim3d.params.track3d import Track3dSettings, track3d_from_table
+from trainsim3d.params.track3d import Track3dSettings, resolve_track3d_paths, track3d_from_table
 from trainsim3d.params.vehicles import find_vehicle_file, load_vehicle
 from trainsim3d.track import load_route
 
@@ -155,10 +156,12 @@ class Scenario:
 @dataclass(frozen=True)
 class ScenarioRun:
     """A finished run: the scenario, the 1-D result, the summary (as written to
-    ``summary.json``) and the results folder (``None`` when nothing was written)."""
+    ``summary.json``) and the results folder (``None`` when nothing was written). For a
+    ``fidelity = "3d"`` run, ``result`` is a :class:`trainsim3d.run3d.Run3dResult` (its
+    ``histories``), ``summary`` the ``metrics.json`` content and ``worst`` empty."""
 
     scenario: Scenario
-    result: LongitudinalResult
+    result: LongitudinalResult | object
     summary: dict
     worst: dict
     output_dir: Path | None = None
@@ -386,11 +389,12 @@ def load_scenario(path_or_name: str | Path, *,
     sc = check_table(raw["scenario"], SCENARIO, where=f"{where} [scenario]")
     if sc["fidelity"] not in BUILT_FIDELITIES:
         raise InputError(f"{where} [scenario] fidelity: '{sc['fidelity']}' is not built yet "
-                         "(a 1-D train with a 3-D window); available: "
-                         f"{', '.join(BUILT_FIDELITIES)}")
+                         f"(needs the multibody stage); available: {', '.join(BUILT_FIDELITIES)}")
     track3d = None
     if sc["fidelity"] == "3d":
-        track3d = track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]")
+        track3d = resolve_track3d_paths(
+            track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]"),
+            resolver=lambda value: str(resolve_path(value, path)))
     elif "track3d" in raw:
         raise InputError(f"{where}: [track3d] is read only by 3-D runs; set [scenario] "
                          "fidelity = '3d' or remove the section")
@@ -575,6 +579,12 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
         if output_dir is not None and Path(output_dir).is_dir():
             raise type(exc)(f"{exc}; {output_dir} still holds the previous run") from None
         raise
+    if scenario.fidelity == "3d":
+        from trainsim3d.run3d import run_3d
+
+        done = run_3d(scenario, output_dir=output_dir, progress=progress, plots=plots)
+        return ScenarioRun(scenario=scenario, result=done, summary=done.metrics, worst={},
+                           output_dir=done.output_dir, wall_s=done.metrics["wall_s"])
     temporary = prepare_output_dir(output_dir) if output_dir is not None else None
     try:
         started = time.perf_counter()

@@ -29,21 +29,20 @@ MAY_IMPORT = {
     "validation": {"longitudinal", "params"},
     "mixed": {"longitudinal", "mbs"},
     "window": {"longitudinal", "mbs"},
-    "scenario": {"params", "track", "longitudinal", "mbs", "mixed", "window"},
-    # the 3-D runner of fidelity = "3d" scenarios (beside scenario: it runs a loaded one)
-    "run3d": {"scenario", "params", "track", "longitudinal", "mbs", "metrics"},
+    "run3d": {"params", "track", "mbs", "metrics"},
+    "scenario": {"params", "track", "longitudinal", "mbs", "mixed", "window", "run3d"},
     # batch, report, cli are one top layer ("everything above, nothing imports them"): among
     # themselves, a batch writes each run's report with report's writers
     "batch": {"scenario", "validation", "metrics", "contact", "report"},
     "report": {"scenario", "validation", "metrics", "contact", "longitudinal", "track"},
-    "commands": {"scenario", "run3d", "validation", "report", "batch", "metrics", "contact"},
+    "commands": {"scenario", "validation", "report", "batch", "metrics", "contact"},
     "cli": {"commands", "report", "batch", "scenario", "validation", "contact", "track"},
     "__main__": {"cli"},
 }
 # the top package (its __version__) may be imported by anyone
 EVERYWHERE = {"", "errors", "units"}
-# scenario.run_scenario(output_dir=..., plots=...) and run3d.run_3d write the results folder
-# with the report writers: the imports of a module above, made inside the writing functions
+# scenario.run_scenario(output_dir=..., plots=...) writes the results folder with the report
+# writers: the one import of a module above, made inside the writing function only
 EXCEPTIONS = {("trainsim3d.scenario", "report"), ("trainsim3d.run3d", "report")}
 # packages of the table whose modules must not be imported by any other package
 TOP = {"batch", "report", "cli", "commands", "__main__"}

@@ -20,20 +20,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from trainsim3d.errors import TrainsimError
     from trainsim3d.params.overrides import parse_assignments
-    from trainsim3d.scenario import load_scenario, run_scenario
+    from trainsim3d.scenario import run_scenario
 
     overrides = parse_assignments(args.overrides)
-    try:
-        scenario = load_scenario(args.scenario, overrides=overrides)
-    except TrainsimError:
-        scenario = None  # run_scenario reports it, saying what the output folder still holds
-    if scenario is not None and scenario.fidelity == "3d":
-        return _run_3d(scenario, args)
     done = run_scenario(args.scenario, overrides=overrides, output_dir=args.output_dir,
                         progress=not args.no_progress, plots=not args.no_plots)
     scenario, result, summary = done.scenario, done.result, done.summary
+    if scenario.fidelity == "3d":
+        return _print_3d(done)
     print(f"{scenario.name}: {scenario.model.n_vehicles} vehicles, {summary['simulated_s']:g} s "
           f"simulated in {done.wall_s:.1f} s ({result.steps} steps of "
           f"{result.dt_s * 1e3:.2f} ms)")
@@ -55,13 +50,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_3d(scenario, args: argparse.Namespace) -> int:
-    from trainsim3d.run3d import run_3d
-
-    result = run_3d(scenario, output_dir=args.output_dir, progress=not args.no_progress,
-                    plots=not args.no_plots)
-    m = result.metrics
-    print(f"{scenario.name}: {m['vehicles']} vehicle(s) in 3-D ({m['bodies']} bodies, "
+def _print_3d(done) -> int:
+    m = done.summary
+    print(f"{done.scenario.name}: {m['vehicles']} vehicle(s) in 3-D ({m['bodies']} bodies, "
           f"{m['contacts']} contacts), {m['duration_s']:g} s simulated after a "
           f"{m['settle_s']:g} s settle in {m['wall_s']:.1f} s")
     outer = [w for w in m["wheels"] if w["outer"]] or m["wheels"]
@@ -69,5 +60,5 @@ def _run_3d(scenario, args: argparse.Namespace) -> int:
     print(f"  largest Y/Q {worst['max_derailment_coefficient']:.3f} at v{worst['vehicle']} "
           f"ws{worst['wheelset']} {worst['side']} (max Y {worst['max_Y_kN']:.1f} kN, "
           f"max Q {worst['max_Q_kN']:.1f} kN)")
-    print(f"  results in {result.output_dir}")
+    print(f"  results in {done.output_dir}")
     return 0

@@ -29,9 +29,9 @@ Layout (every key optional; defaults in brackets)::
     speed_control_frequency_radps = 1.0   # closed-loop natural frequency of that PI
     speed_control_damping_ratio = 1.0     # closed-loop damping ratio of that PI
 
-Names of track models, profiles and creep laws are checked by :func:`trainsim3d.run3d.check_track3d_names`
-(against the registries of trainsim3d.track and trainsim3d.contact, called by the 3-D runner
-before building), with the file and key named in the error; this module's loader checks types,
+Names of track models, profiles and creep laws are checked by
+:func:`trainsim3d.run3d.check_track3d_names` (against the registries of trainsim3d.track and
+trainsim3d.contact, before building), with the file and key named in the error; this module's loader checks types,
 ranges and combinations. Friction values on the rail head and the gauge face are separate so
 that dry, wet and lubricated-flange runs can be stated.
 """
@@ -161,3 +161,21 @@ def track3d_from_table(table: dict | None, *, where: str) -> Track3dSettings:
         join_damping_ns_per_m=v["join_damping_ns_per_m"], speed_control=v["speed_control"],
         speed_control_frequency_radps=v["speed_control_frequency_radps"],
         speed_control_damping_ratio=v["speed_control_damping_ratio"], where=where)
+
+
+PATH_SUFFIXES = (".toml", ".csv", ".prw", ".prr", ".txt", ".dat")
+"""Values of ``[track3d]`` ending so are file names (resolved like the scenario's others)."""
+
+
+def resolve_track3d_paths(settings: Track3dSettings, *, resolver) -> Track3dSettings:
+    """``[track3d]`` values that are file names, passed through *resolver* (the scenario
+    loader's: relative to the scenario file, then the repository root)."""
+    from dataclasses import replace
+
+    def fix(value: str) -> str:
+        return resolver(value) if value.lower().endswith(PATH_SUFFIXES) else value
+
+    return replace(settings, track_model=fix(settings.track_model),
+                   irregularity=fix(settings.irregularity),
+                   wheel_profiles=tuple(fix(v) for v in settings.wheel_profiles),
+                   rail_profiles=tuple(fix(v) for v in settings.rail_profiles))

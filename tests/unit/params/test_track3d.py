@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 
 from trainsim3d.errors import InputError
-from trainsim3d.scenario import load_scenario
 from trainsim3d.params.track3d import track3d_from_table
 from trainsim3d.run3d import check_track3d_names
+from trainsim3d.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -76,7 +76,7 @@ def test_fidelity_3d_reads_track3d(tmp_path):
 
 
 def test_fidelity_errors(tmp_path):
-    with pytest.raises(InputError, match="'mixed' is not built yet"):
+    with pytest.raises(InputError, match="fidelity: 'mixed' is not built yet"):
         load_scenario(_scenario(tmp_path, "", fidelity="mixed"))
     with pytest.raises(InputError, match="fidelity: '2d' is not valid"):
         load_scenario(_scenario(tmp_path, "", fidelity="2d"))
