@@ -68,13 +68,15 @@ from trainsim3d.longitudinal.result import LongitudinalResult
 from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
 from trainsim3d.params.overrides import apply_overrides, split_overrides
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import (Field, check_interval, check_sections, check_table,
+                                      read_toml, repo_data_dir)
 from trainsim3d.params.track3d import Track3dSettings, resolve_track3d_paths, track3d_from_table
 from trainsim3d.params.vehicles import find_vehicle_file, load_vehicle
 from trainsim3d.track import load_route
 
-SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output",
-            "track3d")
+TABLE_SECTIONS = ("meta", "scenario", "brakes", "window", "output", "track3d")
+ARRAY_SECTIONS = ("consist", "driving", "faults")
+SECTIONS = TABLE_SECTIONS + ARRAY_SECTIONS
 OVERRIDE_FILES = ("vehicles", "route")
 FIDELITIES = ("1d", "3d", "mixed")
 BUILT_FIDELITIES = ("1d", "3d")
@@ -338,6 +340,8 @@ def _faults(raw: dict, where: str, vehicles: list) -> tuple:
                              f"{locos}")
         if f["from_s"] is None and f["from_km"] is None:
             raise InputError(f"{w}: give from_s/to_s or from_km/to_km")
+        check_interval(f, "from_s", "to_s", where=w, unit="s")
+        check_interval(f, "from_km", "to_km", where=w, unit="km")
         faults.append(Zone(
             vehicle=k,
             from_m=f["from_km"] * 1000.0 if f["from_km"] is not None else math.inf,
@@ -378,13 +382,8 @@ def load_scenario(path_or_name: str | Path, *,
     where = str(path)
     groups = split_overrides(overrides, prefixes=OVERRIDE_FILES, where=where, sections=SECTIONS)
     raw = apply_overrides(read_toml(path), groups[""], where=where)
-    for key in raw:
-        if key not in SECTIONS:
-            raise InputError(f"{where}: unknown section [{key}]{closest_name(key, SECTIONS)}; "
-                             f"valid: {', '.join(SECTIONS)}")
-    for key in ("meta", "scenario", "consist"):
-        if key not in raw:
-            raise InputError(f"{where}: missing section [{key}]")
+    check_sections(raw, where=where, tables=TABLE_SECTIONS, arrays=ARRAY_SECTIONS,
+                   required=("meta", "scenario", "consist"))
     meta = check_table(raw["meta"], META, where=f"{where} [meta]")
     sc = check_table(raw["scenario"], SCENARIO, where=f"{where} [scenario]")
     if sc["fidelity"] not in BUILT_FIDELITIES:

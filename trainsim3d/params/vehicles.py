@@ -35,7 +35,8 @@ from trainsim3d.params.overrides import apply_overrides
 from trainsim3d.params.resistance_coefficients import (CURVE_RESISTANCE_LAWS,
                                                        curve_resistance_coefficient_n_m,
                                                        tbt1407_to_abc)
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import (Field, check_sections, check_table, read_toml,
+                                      repo_data_dir)
 from trainsim3d.params.specs import (BLOCK_FRICTION_NAMES, BRAKE_LAWS, FILLING_CURVE_NAMES,
                                      TRACTION_LAWS, VEHICLE_KINDS, BrakeSpec, TractionSpec,
                                      VehicleSpec)
@@ -131,9 +132,11 @@ TRACTION = (Field("notches", "int", min=1, max=100),
             Field("max_dynamic_brake_power_w", required=False, default=0.0, min=0.0, max=5e7,
                   dimension="power", unit="W"),
             Field("adhesion_coefficient", required=False, default=math.inf, min=0.01, max=1.0),
-            Field("table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0),
+            Field("table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0,
+                  increasing=True, unit="km/h"),
             Field("table_force_kn", "any", required=False, default=()),
-            Field("db_table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0),
+            Field("db_table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0,
+                  increasing=True, unit="km/h"),
             Field("db_table_force_kn", "any", required=False, default=()))
 
 
@@ -179,7 +182,7 @@ def _put_table(row: np.ndarray, n_index: int, x_offset: int, f_offset: int, xs, 
 def coupler_row(table: dict, *, where: str) -> tuple[np.ndarray, str]:
     """Coupler parameter row from a ``[coupler]`` table (validated)."""
     model = table.get("model")
-    if model not in COUPLER_FIELDS:
+    if not isinstance(model, str) or model not in COUPLER_FIELDS:
         raise InputError(f"{where} model: unknown draft-gear model '{model}'"
                          f"{closest_name(str(model), COUPLER_FIELDS)}; valid: "
                          f"{', '.join(COUPLER_FIELDS)}")
@@ -250,14 +253,10 @@ def load_vehicle(name_or_path: str | Path, *,
     """
     path = find_vehicle_file(name_or_path)
     raw = apply_overrides(read_toml(path), overrides, where=str(path))
-    for section in raw:
-        if section not in LONGITUDINAL_SECTIONS + THREE_D_SECTIONS:
-            valid = LONGITUDINAL_SECTIONS + THREE_D_SECTIONS
-            raise InputError(f"{path}: unknown section [{section}]{closest_name(section, valid)};"
-                             f" valid: {', '.join(valid)}")
-    for section in ("meta", "vehicle", "resistance", "coupler", "brake"):
-        if section not in raw:
-            raise InputError(f"{path}: missing section [{section}]")
+    # the 3-D blocks are read by the 3-D builders; here only their presence is allowed
+    check_sections(raw, where=str(path), tables=LONGITUDINAL_SECTIONS,
+                   other=THREE_D_SECTIONS,
+                   required=("meta", "vehicle", "resistance", "coupler", "brake"))
     meta = check_table(raw["meta"], META, where=f"{path} [meta]")
     veh = check_table(raw["vehicle"], VEHICLE, where=f"{path} [vehicle]")
     mass = veh["mass_kg"]
