@@ -1,14 +1,15 @@
 """Benchmark of the 1-D stepping API against the batch solve, per step.
 
-Run as ``.venv/bin/python benchmarks/bench_stepping.py [--seconds 60] [--repeat 3]``.
+Run as ``.venv/bin/python benchmarks/bench_stepping.py [--seconds 60] [--repeat 5]``.
 
 The train and driving of ``benchmarks/bench_longitudinal.py`` (2 locomotives + 204 wagons, MT-2
 draft gears or ``linear_slack``), simulated for ``--seconds`` once by
 :func:`trainsim3d.longitudinal.solver.solve` and once by a Python loop of
 ``TrainStepper.step(); TrainStepper.commit()`` (what a co-simulation hook does each step,
 without external forces), after a warm-up run of each (compilation / cache load). Printed per
-set-up: steps, wall seconds (best of ``--repeat``), microseconds per step of each path and
-their ratio (the target is at most 2), and whether the two end states are bit-identical.
+set-up: steps, wall seconds (best of ``--repeat`` interleaved runs of each), microseconds per
+step of each path and their ratio (the target is at most 2), and whether the two end states
+are bit-identical.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ def _stepped(model, seconds, dt, steps):
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args(argv)
     head = (f"{'coupler':13s} {'vehicles':>8s} {'steps':>8s} {'batch s':>8s} {'step s':>8s} "
             f"{'batch us':>9s} {'step us':>9s} {'ratio':>6s} {'identical':>9s}")
@@ -63,10 +64,14 @@ def main(argv=None) -> None:
         dt = stable_step_s(model)
         _batch(model, 1.0, dt)  # warm-up: compilation or cache load
         _stepped(model, 1.0, dt, 10)
-        wall_b, res = min((_batch(model, args.seconds, dt) for _ in range(args.repeat)),
-                          key=lambda r: r[0])
-        wall_s, stepper = min((_stepped(model, args.seconds, dt, res.steps)
-                               for _ in range(args.repeat)), key=lambda r: r[0])
+        # interleaved repeats (batch, stepping, batch, ...), best of each: on a loaded machine
+        # both paths then see the same load
+        runs_b, runs_s = [], []
+        for _ in range(args.repeat):
+            runs_b.append(_batch(model, args.seconds, dt))
+            runs_s.append(_stepped(model, args.seconds, dt, runs_b[-1][1].steps))
+        wall_b, res = min(runs_b, key=lambda r: r[0])
+        wall_s, stepper = min(runs_s, key=lambda r: r[0])
         same = (np.array_equal(stepper.state.x, res.position_m[-1])
                 and np.array_equal(stepper.state.v, res.speed_mps[-1])
                 and np.array_equal(stepper.state.coupler_force_n, res.coupler_force_n[-1]))

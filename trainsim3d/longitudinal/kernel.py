@@ -548,7 +548,7 @@ def state_offsets(n):
     return o_x, o_v, o_b, o_f, o_cs, o_e, o_ex, o_tr, o_bo, o_bo + n
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def advance_packed(vf, vi, tab_v, tab_f, db_tab_v, db_tab_f, adh, faults, prof, seg_tab,
                    chain_kind, chain_set, chain_sets, cpl_params, cf, ev, n_ev,
                    src_f, dst_f, src_i, dst_i, copy, hint_i, bound_ref, ext_force, presc,
@@ -586,3 +586,58 @@ def advance_packed(vf, vi, tab_v, tab_f, db_tab_v, db_tab_f, adh, faults, prof, 
         vi[VI_FILL_CURVE], vi[VI_BRAKE_LAW], cf[CF_BRAKE_FMAX], brake_reg_mps, vf[VF_BLOCKS],
         cf[CF_BLOCK_KMAX], vi[VI_BLOCK_LAW], vf[VF_BLOCK_MU], trigger_lead_m, dst_f[o_e:o_ex],
         dst_f[o_tr:o_bo], dst_f[o_bo:o_end], extremes, ext_force, presc[0], presc[1], presc[2])
+
+
+# ---- the flat entry of the stepping API: the constants in one float and one int array ------
+# pieces of the flat constant arrays (rows of the layout table: offset, then up to 3 dims);
+# float pieces first, then the int pieces
+FL_VF, FL_TAB_V, FL_TAB_F, FL_DB_TAB_V, FL_DB_TAB_F, FL_ADH, FL_FAULTS, FL_PROF, FL_SEG_TAB, \
+    FL_CHAIN_SETS, FL_COUPLERS, FL_BOUND_REF, FL_SCALARS = range(13)
+FL_VI, FL_CHAIN_KIND, FL_HINTS = range(13, 16)
+N_FLAT = 16
+# entries of the FL_SCALARS piece
+SC_DT = 0
+SC_BRAKE_REG = 1
+N_SC = 2
+
+
+@njit(cache=True, inline="always")
+def _flat1(a, lay, k):
+    return a[lay[k, 0]:lay[k, 0] + lay[k, 1]]
+
+
+@njit(cache=True, inline="always")
+def _flat2(a, lay, k):
+    return a[lay[k, 0]:lay[k, 0] + lay[k, 1] * lay[k, 2]].reshape((lay[k, 1], lay[k, 2]))
+
+
+@njit(cache=True, inline="always")
+def _flat3(a, lay, k):
+    size = lay[k, 1] * lay[k, 2] * lay[k, 3]
+    return a[lay[k, 0]:lay[k, 0] + size].reshape((lay[k, 1], lay[k, 2], lay[k, 3]))
+
+
+@njit(cache=True, error_model="numpy")
+def advance_flat(cst_f, cst_i, lay, chain_set, cf, ev, n_ev, src_f, dst_f, src_i, dst_i,
+                 ext_force, presc, trigger_lead_m):
+    """One step of :func:`advance_packed` (``copy`` on, ``n_steps = 1``) with the train's
+    constants in two flat arrays, so that a call unboxes 14 arguments instead of 30 (the
+    stepping API's fixed cost per call is dominated by argument dispatch).
+
+    ``cst_f`` (float) holds the pieces ``FL_VF`` .. ``FL_SCALARS`` (the last: step, brake
+    speed regularisation), ``cst_i`` (int) the pieces ``FL_VI`` .. ``FL_HINTS``; row k of
+    ``lay`` is piece k's offset and shape. The coupler bounds (``FL_BOUND_REF``) and search
+    hints (``FL_HINTS``) are written in place (hints only). Views of the same numbers as the
+    packed arrays: the result is :func:`advance_packed`'s bit for bit.
+    """
+    sc = _flat1(cst_f, lay, FL_SCALARS)
+    return advance_packed(
+        _flat2(cst_f, lay, FL_VF), _flat2(cst_i, lay, FL_VI), _flat2(cst_f, lay, FL_TAB_V),
+        _flat3(cst_f, lay, FL_TAB_F), _flat2(cst_f, lay, FL_DB_TAB_V),
+        _flat3(cst_f, lay, FL_DB_TAB_F), _flat3(cst_f, lay, FL_ADH),
+        _flat3(cst_f, lay, FL_FAULTS), _flat2(cst_f, lay, FL_PROF),
+        _flat2(cst_f, lay, FL_SEG_TAB), _flat1(cst_i, lay, FL_CHAIN_KIND), chain_set,
+        _flat2(cst_f, lay, FL_CHAIN_SETS), _flat2(cst_f, lay, FL_COUPLERS), cf, ev, n_ev,
+        src_f, dst_f, src_i, dst_i, True, _flat1(cst_i, lay, FL_HINTS),
+        _flat2(cst_f, lay, FL_BOUND_REF), ext_force, presc, sc[SC_DT], 1, trigger_lead_m,
+        sc[SC_BRAKE_REG])

@@ -380,3 +380,54 @@ def advance_state(packed: PackedTrain, src: TrainState, dst: TrainState, hints: 
         packed.model.brakes.speed_regularisation_mps)
     dst.controls = ctl
     return done
+
+
+@dataclass(frozen=True, eq=False)
+class FlatTrain:
+    """The constants of a :class:`PackedTrain` and its search hints in one float array and
+    one int array with a layout table, for the stepping entry
+    :func:`trainsim3d.longitudinal.kernel.advance_flat` (built once by :func:`flatten_train`).
+
+    ``hints`` and ``bound_ref`` are views into ``cst_i`` and ``cst_f`` (the hints the kernel
+    updates in place), so they stay the train's one set of hints."""
+
+    cst_f: np.ndarray
+    cst_i: np.ndarray
+    layout: np.ndarray   # (N_FLAT, 4): offset, then the piece's shape (unused dims 1)
+    chain_set: np.ndarray
+    hints: np.ndarray
+    bound_ref: np.ndarray
+
+
+def flatten_train(packed: PackedTrain, hints: tuple[np.ndarray, np.ndarray]) -> FlatTrain:
+    """Copy *packed*'s constant arrays and *hints* (:func:`new_hints`) into a
+    :class:`FlatTrain` (same numbers, same order of elements)."""
+    hint_i, bound_ref = hints
+    scalars = np.array([packed.dt_s, packed.model.brakes.speed_regularisation_mps])
+    float_pieces = {kn.FL_VF: packed.vf, kn.FL_TAB_V: packed.tab_v, kn.FL_TAB_F: packed.tab_f,
+                    kn.FL_DB_TAB_V: packed.db_tab_v, kn.FL_DB_TAB_F: packed.db_tab_f,
+                    kn.FL_ADH: packed.adhesion, kn.FL_FAULTS: packed.faults,
+                    kn.FL_PROF: packed.profile, kn.FL_SEG_TAB: packed.seg_tab,
+                    kn.FL_CHAIN_SETS: packed.chain_sets, kn.FL_COUPLERS: packed.couplers,
+                    kn.FL_BOUND_REF: bound_ref, kn.FL_SCALARS: scalars}
+    int_pieces = {kn.FL_VI: packed.vi, kn.FL_CHAIN_KIND: packed.chain_kind,
+                  kn.FL_HINTS: hint_i}
+    layout = np.ones((kn.N_FLAT, 4), dtype=np.int64)
+    flat = []
+    for pieces, dtype in ((float_pieces, np.float64), (int_pieces, np.int64)):
+        offset = 0
+        for k, array in pieces.items():
+            if array.dtype != dtype or array.ndim > 3:
+                raise TypeError(f"flatten_train: piece {k} is {array.dtype} {array.shape}, "
+                                f"expected {np.dtype(dtype)} with at most 3 dimensions")
+            layout[k, 0] = offset
+            layout[k, 1:1 + array.ndim] = array.shape
+            offset += array.size
+        flat.append(np.concatenate([np.ravel(a) for a in pieces.values()]).astype(dtype)
+                    if pieces else np.zeros(0, dtype))
+    cst_f, cst_i = flat
+    o_h, o_b = layout[kn.FL_HINTS, 0], layout[kn.FL_BOUND_REF, 0]
+    return FlatTrain(cst_f=cst_f, cst_i=cst_i, layout=layout,
+                     chain_set=np.ascontiguousarray(packed.chain_set),
+                     hints=cst_i[o_h:o_h + hint_i.size],
+                     bound_ref=cst_f[o_b:o_b + bound_ref.size].reshape(bound_ref.shape))

@@ -3,9 +3,11 @@
 For co-simulation (the mixed 1-D/3-D model calls it from Exudyn's pre-step hook): the train's
 constants are packed once (:func:`~trainsim3d.longitudinal.state.pack_train`), and a
 :class:`TrainStepper` advances a :class:`~trainsim3d.longitudinal.state.TrainState` by one
-step of the packed step ``dt_s`` with the same kernel call as the batch solve
-(:func:`trainsim3d.longitudinal.kernel.advance_packed`), so stepping gives the batch solve's
-numbers bit for bit.
+step of the packed step ``dt_s`` with the batch solve's kernel
+(:func:`trainsim3d.longitudinal.kernel.advance_packed`, reached through
+:func:`~trainsim3d.longitudinal.kernel.advance_flat`, which takes the constants as two flat
+arrays packed once, :func:`~trainsim3d.longitudinal.state.flatten_train`, to cut the argument
+dispatch per call), so stepping gives the batch solve's numbers bit for bit.
 
 Idempotent-safe by an explicit commit: :meth:`TrainStepper.step` computes the next state from
 the *committed* one into a pending state and returns the pending coupler forces; calling it
@@ -36,8 +38,8 @@ from trainsim3d.errors import InputError, SolverError
 from trainsim3d.longitudinal import kernel as kn
 from trainsim3d.longitudinal.model import TrainModel
 from trainsim3d.longitudinal.state import (NO_EXTERNAL_FORCE, NO_PRESCRIBED_MOTION, PackedTrain,
-                                          TrainState, due_placed, due_timed, initial_state,
-                                          new_hints, next_trigger_m, pack_train)
+                                          TrainState, due_placed, due_timed, flatten_train,
+                                          initial_state, new_hints, next_trigger_m, pack_train)
 from trainsim3d.longitudinal.solver import stable_step_s
 
 
@@ -72,14 +74,10 @@ class TrainStepper:
         self.state: TrainState = initial_state(self.packed, start_position_m=start_position_m,
                                                start_speed_mps=start_speed_mps,
                                                controls=controls)
-        self._hints = new_hints(self.packed)
+        # the constants and hints in two flat arrays, gathered once: a step passes 14 arguments
+        self._flat = flatten_train(self.packed, new_hints(self.packed))
+        self._hints = (self._flat.hints, self._flat.bound_ref)
         self._scratch = self.state.copy()
-        p = self.packed
-        # the constant arguments of the kernel call, gathered once
-        self._constants = (p.vf, p.vi, p.tab_v, p.tab_f, p.db_tab_v, p.db_tab_f, p.adhesion,
-                           p.faults, p.profile, p.seg_tab, p.chain_kind, p.chain_set,
-                           p.chain_sets, p.couplers)
-        self._brake_reg = p.model.brakes.speed_regularisation_mps
         self._events_of = None
         self._next_timed_s = math.inf
         self._next_placed_m = math.inf
@@ -137,11 +135,12 @@ class TrainStepper:
                 raise InputError(f"external_force_n: expected {self.n_vehicles} forces (one per "
                                  f"vehicle), got shape {force.shape}")
         presc = NO_PRESCRIBED_MOTION if not prescribed else self._prescription(prescribed)
-        done = kn.advance_packed(*self._constants, ctl.cf, ctl.ev, ctl.n_ev, committed.buffer,
-                                 pending.buffer, committed.cursors, pending.cursors, True,
-                                 self._hints[0], self._hints[1], force, presc, self.packed.dt_s,
-                                 1, self._next_placed_m if ctl is self._events_of
-                                 else next_trigger_m(ctl), self._brake_reg)
+        flat = self._flat
+        done = kn.advance_flat(flat.cst_f, flat.cst_i, flat.layout, flat.chain_set, ctl.cf,
+                               ctl.ev, ctl.n_ev, committed.buffer, pending.buffer,
+                               committed.cursors, pending.cursors, force, presc,
+                               self._next_placed_m if ctl is self._events_of
+                               else next_trigger_m(ctl))
         pending.controls = ctl
         if done < 0:
             raise SolverError(f"1-D step diverged at t = {committed.t_s:.3f} s (non-finite "

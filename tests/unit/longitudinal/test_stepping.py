@@ -155,3 +155,33 @@ def test_prescribed_vehicle_drives_the_rest_of_the_train():
     assert state.coupler_force_n[0] == pytest.approx(a_n, rel=1e-4)
     with pytest.raises(InputError, match="prescribed vehicle 5"):
         stepper.step(prescribed={5: (0.0, 0.0)})
+
+
+def test_flat_constants_hold_the_packed_arrays_element_for_element():
+    """The stepping entry reads the train's constants from two flat arrays: every piece, cut
+    out by the layout table, must equal its packed array exactly (same shape, same bits), and
+    the hints must be views into the flat arrays (the kernel updates them in place)."""
+    from trainsim3d.longitudinal import kernel as kn
+    from trainsim3d.longitudinal.state import flatten_train, new_hints, pack_train
+
+    model, _ = _slack_brake_train()
+    packed = pack_train(model, dt_s=2e-3)
+    hint_i, bound_ref = new_hints(packed)
+    flat = flatten_train(packed, (hint_i, bound_ref))
+    pieces = {kn.FL_VF: packed.vf, kn.FL_TAB_V: packed.tab_v, kn.FL_TAB_F: packed.tab_f,
+              kn.FL_DB_TAB_V: packed.db_tab_v, kn.FL_DB_TAB_F: packed.db_tab_f,
+              kn.FL_ADH: packed.adhesion, kn.FL_FAULTS: packed.faults,
+              kn.FL_PROF: packed.profile, kn.FL_SEG_TAB: packed.seg_tab,
+              kn.FL_CHAIN_SETS: packed.chain_sets, kn.FL_COUPLERS: packed.couplers,
+              kn.FL_BOUND_REF: bound_ref, kn.FL_VI: packed.vi,
+              kn.FL_CHAIN_KIND: packed.chain_kind, kn.FL_HINTS: hint_i}
+    for k, array in pieces.items():
+        source = flat.cst_i if k >= kn.FL_VI else flat.cst_f
+        offset = flat.layout[k, 0]
+        piece = source[offset:offset + array.size].reshape(array.shape)
+        assert piece.dtype == array.dtype and np.array_equal(piece, array), k
+    scalars = flat.cst_f[flat.layout[kn.FL_SCALARS, 0]:][:kn.N_SC]
+    assert scalars[kn.SC_DT] == packed.dt_s
+    assert scalars[kn.SC_BRAKE_REG] == model.brakes.speed_regularisation_mps
+    assert np.shares_memory(flat.hints, flat.cst_i)
+    assert np.shares_memory(flat.bound_ref, flat.cst_f)
