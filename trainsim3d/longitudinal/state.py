@@ -423,8 +423,7 @@ def flatten_train(packed: PackedTrain, hints: tuple[np.ndarray, np.ndarray]) -> 
             layout[k, 0] = offset
             layout[k, 1:1 + array.ndim] = array.shape
             offset += array.size
-        flat.append(np.concatenate([np.ravel(a) for a in pieces.values()]).astype(dtype)
-                    if pieces else np.zeros(0, dtype))
+        flat.append(np.concatenate([np.ravel(a) for a in pieces.values()]).astype(dtype))
     cst_f, cst_i = flat
     o_h, o_b = layout[kn.FL_HINTS, 0], layout[kn.FL_BOUND_REF, 0]
     return FlatTrain(cst_f=cst_f, cst_i=cst_i, layout=layout,
