@@ -1,8 +1,11 @@
 """The 1-D train as plain arrays: one row per vehicle, one coupler row per connection.
 
-:class:`VehicleSpec` holds one vehicle's resolved longitudinal parameters in SI;
 :class:`TrainModel` is the whole train (vehicles front to rear, coupler connections, track
-profile, brake system) ready for :func:`trainsim3d.longitudinal.solver.solve`.
+profile, brake system) ready for :func:`trainsim3d.longitudinal.solver.solve` and the stepping
+API of :mod:`trainsim3d.longitudinal.stepping`. The vehicles are
+:class:`~trainsim3d.params.specs.VehicleSpec` (re-exported here with ``BrakeSpec`` and
+``TractionSpec``; they live in ``params`` so that the 3-D builders read them without this
+package).
 """
 
 from __future__ import annotations
@@ -15,91 +18,8 @@ import numpy as np
 from trainsim3d.errors import InputError
 from trainsim3d.forces import couplers as cp
 from trainsim3d.longitudinal.profile import TrackProfile
-
-TABLE_MAX = 32  # points of a traction / dynamic-brake table
-
-
-@dataclass(frozen=True)
-class TractionSpec:
-    """Traction and dynamic brake of a locomotive.
-
-    ``law`` is ``"power_limited"`` (``min(F_max, P/max(v, 1))`` scaled by n/N) or ``"table"``:
-    ``table_force_n`` holds rows of effort against ``table_speed_mps``, either one row (the
-    full-notch curve, scaled by n/N) or one row per notch (notch 1..N; a fractional notch
-    interpolates between neighbouring rows); likewise for the dynamic brake.
-    """
-
-    notches: int
-    law: str = "power_limited"
-    max_force_n: float = 0.0
-    max_power_w: float = 0.0
-    max_dynamic_brake_n: float = 0.0
-    max_dynamic_brake_power_w: float = 0.0
-    table_speed_mps: tuple = ()
-    table_force_n: tuple = ()
-    db_table_speed_mps: tuple = ()
-    db_table_force_n: tuple = ()
-    adhesion_coefficient: float = math.inf
-
-
-@dataclass(frozen=True)
-class BrakeSpec:
-    """Air brake of a vehicle at full application.
-
-    ``law = "fixed_force"``: force ``b * max_force_n`` (the measured-run declared model);
-    ``law = "blocks"``: ``blocks`` blocks each pressed with ``b * block_force_max_n`` and the
-    friction of ``block_friction`` (``cast_iron``, ``composite`` or ``constant``).
-    ``fill_time_s`` / ``release_time_s``: full cylinder filling and release in service;
-    ``emergency_fill_time_s``: filling in emergency.
-    """
-
-    law: str = "fixed_force"
-    max_force_n: float = 0.0
-    blocks: int = 0
-    block_force_max_n: float = 0.0
-    block_friction: str = "constant"
-    block_friction_constant: float = 0.3
-    fill_time_s: float = 10.0
-    emergency_fill_time_s: float = 10.0
-    release_time_s: float = 10.0
-    emergency_level: float = 1.0  # cylinder pressure in emergency relative to full service
-    filling_curve: str = "linear"  # or "exponential" (see trainsim3d.forces.brakes.fill_toward)
-
-    def __post_init__(self):
-        if self.filling_curve not in ("linear", "exponential"):
-            raise InputError(f"brake filling_curve must be 'linear' or 'exponential', got "
-                             f"{self.filling_curve!r}")
-
-
-@dataclass(frozen=True)
-class VehicleSpec:
-    """One vehicle's longitudinal parameters (SI)."""
-
-    name: str
-    kind: str
-    mass_kg: float
-    length_m: float
-    resistance_a_n: float
-    resistance_b_ns_per_m: float
-    resistance_c_ns2_per_m2: float
-    curve_resistance_k_n_m: float
-    coupler_params: np.ndarray
-    coupler_model: str
-    brake: BrakeSpec
-    traction: TractionSpec | None = None
-    traction_group: int = 1
-    wheelbase_m: float = 0.0
-
-    def __post_init__(self):
-        where = f"vehicle '{self.name}'"
-        if self.kind not in ("locomotive", "wagon", "coach"):
-            raise InputError(f"{where}: kind must be locomotive, wagon or coach, got {self.kind!r}")
-        for attr in ("mass_kg", "length_m"):
-            value = getattr(self, attr)
-            if not (math.isfinite(value) and value > 0):
-                raise InputError(f"{where}: {attr} must be a positive number, got {value!r}")
-        if self.kind == "locomotive" and self.traction is None:
-            raise InputError(f"{where}: a locomotive needs traction parameters")
+from trainsim3d.params.specs import (  # noqa: F401  (re-exported for callers of this module)
+    TABLE_MAX, BrakeSpec, TractionSpec, VehicleSpec)
 
 
 @dataclass(frozen=True)
