@@ -15,7 +15,9 @@ Layout of a scenario file::
     [scenario]   route (a route name or path, see trainsim3d.track.load_route),
                  start_km or start_m (lead vehicle's centre), start_speed_kmh, duration_s,
                  output_interval_s, grade_sampling ("length_average" | "centre"), dt_s,
-                 fidelity ("1d"; "3d" and "mixed" are later stages)
+                 fidelity ("1d": the longitudinal pass; "3d": every vehicle as a 3-D
+                 multibody model, for one to a few vehicles; "mixed": the 1-D pass, then the
+                 whole train again with a 3-D window, the default when [window] is given)
     [brakes]     system ("ecp" | "pneumatic"), service_propagation_mps,
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
@@ -28,7 +30,8 @@ Layout of a scenario file::
                  at the same time or kilometre point may not set the same item differently
     [[faults]]   vehicle (1-based), from_s/to_s and/or from_km/to_km: a locomotive that gives
                  no traction or dynamic brake in that interval
-    [window]     kept for the 3-D stages (read there)
+    [window]     the 3-D window of a mixed run (trainsim3d.mixed.WINDOW_FIELDS)
+    [track3d]    settings of 3-D and mixed runs (trainsim3d.params.track3d)
 
 Paths are relative to the scenario file, then to the repository root. The run must fit on
 the route: the whole train on it at the start, and the lead vehicle's run at its start speed
@@ -67,13 +70,15 @@ from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
 from trainsim3d.params.overrides import apply_overrides, split_overrides
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.track3d import Track3dSettings, track3d_from_table
 from trainsim3d.params.vehicles import find_vehicle_file, load_vehicle
 from trainsim3d.track import load_route
 
-SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output")
+SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output",
+            "track3d")
 OVERRIDE_FILES = ("vehicles", "route")
 FIDELITIES = ("1d", "3d", "mixed")
-BUILT_FIDELITIES = ("1d",)
+BUILT_FIDELITIES = ("1d", "3d", "mixed")
 MAX_START_SPEED_KMH = 400.0
 META = (Field("name", "str"), Field("source", "str", required=False, default=""),
         Field("description", "str", required=False, default=""))
@@ -89,7 +94,7 @@ SCENARIO = (
     Field("grade_sampling", "str", required=False, default="length_average",
           choices=("length_average", "centre")),
     Field("dt_s", required=False, default=None, min=1e-5, max=0.05, dimension="time", unit="s"),
-    Field("fidelity", "str", required=False, default="1d", choices=FIDELITIES),
+    Field("fidelity", "str", required=False, default=None, choices=FIDELITIES),
 )
 BRAKES = (
     Field("system", "str", choices=("ecp", "pneumatic")),
@@ -146,6 +151,7 @@ class Scenario:
     raw: dict
     fidelity: str = "1d"
     overrides: dict = field(default_factory=dict)
+    track3d: Track3dSettings | None = None
 
 
 @dataclass(frozen=True)
@@ -380,9 +386,20 @@ def load_scenario(path_or_name: str | Path, *,
             raise InputError(f"{where}: missing section [{key}]")
     meta = check_table(raw["meta"], META, where=f"{where} [meta]")
     sc = check_table(raw["scenario"], SCENARIO, where=f"{where} [scenario]")
+    if sc["fidelity"] is None:
+        sc["fidelity"] = "mixed" if "window" in raw else "1d"
     if sc["fidelity"] not in BUILT_FIDELITIES:
         raise InputError(f"{where} [scenario] fidelity: '{sc['fidelity']}' is not built yet "
                          f"(needs the multibody stage); available: {', '.join(BUILT_FIDELITIES)}")
+    track3d = None
+    if sc["fidelity"] in ("3d", "mixed"):
+        track3d = track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]")
+    elif "track3d" in raw:
+        raise InputError(f"{where}: [track3d] is read only by 3-D and mixed runs; set "
+                         "[scenario] fidelity = '3d' or 'mixed', or remove the section")
+    if "window" in raw and sc["fidelity"] != "mixed":
+        raise InputError(f"{where}: [window] is read only by mixed runs; set [scenario] "
+                         "fidelity = 'mixed' (the default with a [window]) or remove the section")
     if (sc["start_km"] is None) == (sc["start_m"] is None):
         raise InputError(f"{where} [scenario]: give exactly one of start_km or start_m")
     start_m = sc["start_m"] if sc["start_m"] is not None else sc["start_km"]
@@ -417,7 +434,7 @@ def load_scenario(path_or_name: str | Path, *,
                     duration_s=sc["duration_s"], output_interval_s=sc["output_interval_s"],
                     dt_s=sc["dt_s"], route_path=route_path, route=route,
                     window=dict(raw.get("window", {})), raw=raw, fidelity=sc["fidelity"],
-                    overrides=dict(overrides or {}))
+                    overrides=dict(overrides or {}), track3d=track3d)
 
 
 # ---- running and the results folder ------------------------------------------------------

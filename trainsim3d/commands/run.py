@@ -21,10 +21,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from trainsim3d.params.overrides import parse_assignments
-    from trainsim3d.scenario import run_scenario
+    from trainsim3d.scenario import load_scenario, run_scenario
 
     overrides = parse_assignments(args.overrides)
-    done = run_scenario(args.scenario, overrides=overrides, output_dir=args.output_dir,
+    scenario = load_scenario(args.scenario, overrides=overrides)
+    if scenario.fidelity == "3d":
+        return _run_3d(scenario, args)
+    if scenario.fidelity == "mixed":
+        return _run_mixed(scenario, args)
+    done = run_scenario(scenario, output_dir=args.output_dir,
                         progress=not args.no_progress, plots=not args.no_plots)
     scenario, result, summary = done.scenario, done.result, done.summary
     print(f"{scenario.name}: {scenario.model.n_vehicles} vehicles, {summary['simulated_s']:g} s "
@@ -45,4 +50,39 @@ def run(args: argparse.Namespace) -> int:
     else:
         print("  a single vehicle: no coupler forces")
     print(f"  results in {done.output_dir} (report: report.html)")
+    return 0
+
+
+def _run_3d(scenario, args: argparse.Namespace) -> int:
+    from trainsim3d.run3d import run_3d
+
+    result = run_3d(scenario, output_dir=args.output_dir, progress=not args.no_progress,
+                    plots=not args.no_plots)
+    m = result.metrics
+    print(f"{scenario.name}: {m['vehicles']} vehicle(s) in 3-D ({m['bodies']} bodies, "
+          f"{m['contacts']} contacts), {m['duration_s']:g} s simulated after a "
+          f"{m['settle_s']:g} s settle in {m['wall_s']:.1f} s")
+    outer = [w for w in m["wheels"] if w["outer"]] or m["wheels"]
+    worst = max(outer, key=lambda w: w["max_derailment_coefficient"])
+    print(f"  largest Y/Q {worst['max_derailment_coefficient']:.3f} at v{worst['vehicle']} "
+          f"ws{worst['wheelset']} {worst['side']} (max Y {worst['max_Y_kN']:.1f} kN, "
+          f"max Q {worst['max_Q_kN']:.1f} kN)")
+    print(f"  results in {result.output_dir}")
+    return 0
+
+
+
+def _run_mixed(scenario, args: argparse.Namespace) -> int:
+    from trainsim3d.mixed import run_mixed_scenario
+
+    done = run_mixed_scenario(scenario, output_dir=args.output_dir,
+                              progress=not args.no_progress, plots=not args.no_plots)
+    m = done.metrics
+    w = m["window"]
+    print(f"{scenario.name}: {m['vehicles_1d']} vehicles in 1-D, window {w['vehicles']} in 3-D "
+          f"({w['reason']}), {m['span_s'][0]:g}-{m['span_s'][1]:g} s in {m['wall_s']:.1f} s")
+    failed = [c["name"] for c in m["criteria"] if c["pass"] is False]
+    print(f"  criteria: {len(m['criteria']) - len(failed)} pass, {len(failed)} fail"
+          + (f" ({', '.join(failed)})" if failed else ""))
+    print(f"  results in {done.output_dir}")
     return 0
