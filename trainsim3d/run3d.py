@@ -27,6 +27,7 @@ from __future__ import annotations
 import platform
 import subprocess
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -104,8 +105,9 @@ def _check_schedule(scenario) -> None:
                          "built yet)")
 
 
-def consist_vehicles(scenario) -> list:
-    """The scenario's vehicles as :class:`trainsim3d.mbs.ConsistVehicle` (``[mbs]`` data)."""
+def consist_vehicles(scenario, places: Sequence[int] | None = None) -> list:
+    """The scenario's vehicles as :class:`trainsim3d.mbs.ConsistVehicle` (``[mbs]`` data); with
+    *places* (1-based consist places) only those (the window of a mixed run)."""
     from trainsim3d.params.mbs import load_mbs_wagon
     from trainsim3d.scenario import resolve_path
 
@@ -118,6 +120,8 @@ def consist_vehicles(scenario) -> list:
 
     out, cache = [], {}
     for k, (ref, spec) in enumerate(zip(names, scenario.model.vehicles), start=1):
+        if places is not None and k not in places:
+            continue
         if spec.kind == "locomotive":
             raise InputError(f"{scenario.path} [[consist]]: vehicle {k} ({ref}) is a locomotive;"
                              " locomotives are not built in 3-D yet (wagons only)")

@@ -73,7 +73,7 @@ def _run_3d(scenario, args: argparse.Namespace) -> int:
 
 
 def _run_mixed(scenario, args: argparse.Namespace) -> int:
-    from trainsim3d.mixed import run_mixed_scenario
+    from trainsim3d.run_mixed import run_mixed_scenario
 
     done = run_mixed_scenario(scenario, output_dir=args.output_dir,
                               progress=not args.no_progress, plots=not args.no_plots)
