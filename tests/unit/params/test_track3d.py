@@ -75,11 +75,11 @@ def test_fidelity_3d_reads_track3d(tmp_path):
 
 
 def test_fidelity_errors(tmp_path):
-    with pytest.raises(InputError, match="'mixed' .* is not built yet"):
-        load_scenario(_scenario(tmp_path, "", fidelity="mixed"))
+    # 'mixed' is built now (trainsim3d.mixed): it loads, with the [track3d] defaults
+    assert load_scenario(_scenario(tmp_path, "", fidelity="mixed")).fidelity == "mixed"
     with pytest.raises(InputError, match="fidelity: '2d' is not valid"):
         load_scenario(_scenario(tmp_path, "", fidelity="2d"))
-    with pytest.raises(InputError, match="\\[track3d\\] is read only by 3-D runs"):
+    with pytest.raises(InputError, match="\\[track3d\\] is read only by 3-D and mixed runs"):
         load_scenario(_scenario(tmp_path, "[track3d]\n", fidelity="1d"))
     with pytest.raises(InputError, match="s.toml \\[track3d\\]: unknown key 'settle'"):
         load_scenario(_scenario(tmp_path, "[track3d]\nsettle = 1.0\n"))

@@ -1,0 +1,115 @@
+"""Cost of the mixed 1-D/3-D run: the curving-under-braking scenario (212 vehicles, 3-wagon
+window) against the same 3-D window alone over the same span.
+
+Run: ``.venv/bin/python benchmarks/bench_mixed.py [--span S] [--no-alone]``.
+
+Runs ``scenarios/curving_under_braking_r300.toml`` with ``fidelity = "mixed"`` (1-D pass of
+40 s, 1-D stepping to the window start, 3-D build, settle and ``--span`` seconds coupled; the
+scenario's span is 30 s) and prints where the wall time goes: the 1-D pass, the 1-D stepping
+to the window, the 3-D build, the mixed run, and inside it the wheel-rail contact elements'
+user functions and the 1-D exchange (timed around each call). Then (unless ``--no-alone``) it
+builds the same three wagons (3-D couplers, brake shoes at a fixed full-service application,
+speed held) without the 1-D train and runs the same settle and span: the ratio of the two
+mixed-run times is the coupling's cost.
+
+Targets (issue 12): the whole scenario under 3 minutes (target 1 minute); the mixed run at
+most 1.3 times the 3-D window alone. The machine is shared by several engineers: timings are
+inflated by their load; the load average is printed with the result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--span", type=float, default=30.0, help="simulated s in 3-D")
+    parser.add_argument("--no-alone", action="store_true", help="skip the 3-D-alone run")
+    args = parser.parse_args()
+    import trainsim3d.mixed as mixed
+    from trainsim3d.run_mixed import run_mixed_scenario
+    from trainsim3d.scenario import load_scenario
+
+    sc = load_scenario(ROOT / "scenarios" / "curving_under_braking_r300.toml",
+                       overrides={"window.end_s": 5.0 + args.span})
+    timers = {"exchange": [0, 0.0], "contacts": None}
+    original = mixed.BoundaryCoupling.exchange
+
+    def timed_exchange(self, *a, **k):
+        t0 = time.perf_counter()
+        out = original(self, *a, **k)
+        timers["exchange"][0] += 1
+        timers["exchange"][1] += time.perf_counter() - t0
+        return out
+
+    mixed.BoundaryCoupling.exchange = timed_exchange
+    original_build = mixed.build_mixed_3d
+
+    def timed_build(*a, **k):
+        built = original_build(*a, **k)
+        timers["contacts"] = built.consist.time_contacts()
+        return built
+
+    import trainsim3d.run_mixed as rm
+
+    rm.build_mixed_3d = timed_build
+    started = time.perf_counter()
+    run = run_mixed_scenario(sc, plots=False)
+    total = time.perf_counter() - started
+    m = run.metrics
+    split = m["wall_split_s"]
+    calls, contact_s = timers["contacts"]()
+    n_ex, ex_s = timers["exchange"]
+    simulated = m["settle_s"] + m["duration_s"]
+    print(f"curving_under_braking_r300: {m['vehicles_1d']} vehicles, window "
+          f"{m['window']['vehicles']}, {m['duration_s']:g} s in 3-D after a "
+          f"{m['settle_s']:g} s settle; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores")
+    print(f"{'part':34s} {'wall s':>9s}")
+    for name, key in (("1-D pass (whole run)", "1d_pass"),
+                      ("1-D stepping to the window start", "1d_to_window"),
+                      ("3-D build", "build_3d"), ("mixed run (settle + span)", "mixed_run")):
+        print(f"{name:34s} {split[key]:9.2f}")
+    print(f"{'  of it: contact user functions':34s} {contact_s:9.2f}   ({calls} calls)")
+    print(f"{'  of it: 1-D exchange':34s} {ex_s:9.2f}   ({n_ex} exchanges)")
+    print(f"{'total (limit 180, target 60)':34s} {total:9.2f}")
+    print(f"mixed run: {split['mixed_run'] / simulated:.2f} s wall per simulated s")
+    if args.no_alone:
+        return 0
+    from trainsim3d.mbs import build_consist
+    from trainsim3d.mbs.brake_shoe import BrakeSignal
+    from trainsim3d.run3d import consist_vehicles, resolve_track3d_paths
+    from trainsim3d.run_mixed import _shoe_brakes
+
+    places = m["window"]["vehicles"]
+    settings = resolve_track3d_paths(sc.track3d, sc.path)
+    first, last = places[0] - 1, places[-1] - 1
+    brakes = []
+    for place, shoe in zip(places, _shoe_brakes(sc, places)):
+        b = sc.model.vehicles[place - 1].brake
+        brakes.append((shoe, BrakeSignal([(0.0, 0.6)], apply_rate_per_s=1.0 / b.fill_time_s,
+                                         release_rate_per_s=1.0 / b.release_time_s,
+                                         filling_curve=b.filling_curve)))
+    t0 = time.perf_counter()
+    consist = build_consist(consist_vehicles(sc, places), sc.route, settings=settings,
+                            start_s_m=float(run.one_d.position_m[0, first]),
+                            speed_mps=sc.start_speed_mps,
+                            couplers=list(sc.model.connections[first:last]),
+                            first_coupler=first + 1, brakes=brakes)
+    t1 = time.perf_counter()
+    consist.run(m["duration_s"], output_interval_s=settings.output_interval_s)
+    alone = time.perf_counter() - t1
+    print(f"3-D window alone: build {t1 - t0:.2f} s, settle + span {alone:.2f} s "
+          f"({alone / simulated:.2f} s per simulated s)")
+    print(f"mixed / alone: {split['mixed_run'] / alone:.2f} (limit 1.3)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
