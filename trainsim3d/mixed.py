@@ -32,10 +32,14 @@ rejected step), and a call for an earlier ``t`` is refused.
 Start (:func:`build_mixed_3d`): the 1-D train runs alone to the window start; the 3-D
 vehicles are built at the window's 1-D lead position and mean speed and settled dynamically
 (``[track3d] settle_s``, speed held by the PI controller, the window-start boundary forces
-applied at the end keys, the brake shoes at the window-start application), so the couplers
+ramped in at the end keys over the first half of the settle, the brake shoes at the window-start application), so the couplers
 inside the window carry the forces of the 1-D state when the coupled run starts. At the end of
-the settle the controller is switched off, the mean offset between the 3-D and 1-D positions
-of the window vehicles is taken off the 3-D positions from then on, and the 1-D clock starts.
+the settle the controller is switched off, each window vehicle's offset between its 3-D and
+1-D positions is taken off its 3-D position from then on (the 1-D side sees the window's 1-D
+start configuration moved by the 3-D displacements: the boundary gaps, and so the boundary
+forces, are continuous at the start; with one mean offset for the window, a few millimetres of
+difference in the inner couplers' stretch became a step of the stiff boundary gear's force and
+diverged the 3-D solve 0.3 s into a 140 kPa braking run, measured), and the 1-D clock starts.
 The brake shoes follow the 1-D engine's application fraction of their vehicle
 (:class:`OneDBrakeSignal`: the filling law stays in the 1-D engine).
 
@@ -77,6 +81,9 @@ WINDOW_FIELDS = (
 (an empty table: the default rule and span)."""
 
 TIME_EPS_S = 1e-9
+SETTLE_FORCE_RAMP = 0.5
+"""Fraction of the settle over which the window-start boundary forces are ramped in
+(smoothstep from zero)."""
 
 
 def window_rule_from_table(table: dict | None, *, where: str) -> WindowRule:
@@ -353,13 +360,22 @@ def build_mixed_3d(start: MixedStart, vehicles, alignment, *, settings, rows,
     t0_1d = state.t_s
     offset = [None]
 
+    start_forces = coupling.forces_n
+    ramp_s = SETTLE_FORCE_RAMP * settle
+
     def hook(t_s: float) -> None:
         if t_s < settle - 0.5 * h:
-            return  # settling: the window-start forces stay applied, the 1-D train waits
+            # settling: the 1-D train waits; the window-start forces come in smoothly over
+            # the first half of the settle (applied at once on the unloaded build pose, a
+            # 156 kN compression diverged the solve within 0.06 s, measured)
+            x = min(1.0, t_s / ramp_s) if ramp_s > 0.0 else 1.0
+            w = x * x * (3.0 - 2.0 * x)
+            coupling.forces_n = (w * start_forces[0], w * start_forces[1])
+            return
         s, v = window_state(consist)
         if offset[0] is None:
             consist.controller.enabled = False
-            offset[0] = float(np.mean(s - state_x_at_start))
+            offset[0] = s - state_x_at_start
         coupling.exchange(t0_1d + (t_s - settle), s - offset[0], v)
 
     state_x_at_start = state.x[first:last + 1].copy()

@@ -162,7 +162,7 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
                       "pass": v.passed} for v in verdicts],
         "coupling": {"step_s": settings.step_s, "substeps_1d": start.coupling.substeps,
                      "exchanges": start.coupling.exchanges,
-                     "position_offset_m": mixed.offset_m[0]},
+                     "position_offset_m": [float(x) for x in mixed.offset_m[0]]},
         "settings": {k: (list(v) if isinstance(v, tuple) else v)
                      for k, v in asdict(settings).items()},
         "wall_s": wall,

@@ -75,4 +75,4 @@ def test_boundary_forces_stay_in_the_1d_band(tmp_path):
     assert {c["name"] for c in metrics["criteria"]} >= {"EN14363", "GB/T5599-2019"}
     assert all(set(c) >= {"name", "source", "limit", "value", "pass"}
                for c in metrics["criteria"])
-    assert np.isfinite(metrics["coupling"]["position_offset_m"])
+    assert np.all(np.isfinite(metrics["coupling"]["position_offset_m"]))
