@@ -29,19 +29,37 @@ Lag: none in time (both sides see the forces formed at ``t`` from the positions 
 the stored forces without advancing the 1-D train (Exudyn repeats the pre-step call of a
 rejected step), and a call for an earlier ``t`` is refused.
 
-Start (:func:`build_mixed_3d`): the 1-D train runs alone to the window start; the 3-D
-vehicles are built at the window's 1-D lead position and mean speed and settled dynamically
-(``[track3d] settle_s``, speed held by the PI controller, the window-start boundary forces
-ramped in at the end keys over the first half of the settle, the brake shoes at the window-start application), so the couplers
-inside the window carry the forces of the 1-D state when the coupled run starts. At the end of
-the settle the controller is switched off, each window vehicle's offset between its 3-D and
-1-D positions is taken off its 3-D position from then on (the 1-D side sees the window's 1-D
-start configuration moved by the 3-D displacements: the boundary gaps, and so the boundary
+Start (:func:`build_mixed_3d`): the 1-D train runs alone to the window start; the 3-D vehicles
+are built at the window's 1-D lead position and mean speed and settled dynamically (``[track3d]
+settle_s``, speed held by the PI controller, the window-start boundary forces ramped in at the
+end keys over the first half of the settle, the brake shoes at the window-start application), so
+the couplers inside the window carry the forces of the 1-D state when the coupled run starts. At
+the end of the settle the controller is switched off, each window vehicle's offset between its
+3-D and 1-D positions is taken off its 3-D position from then on (the 1-D side sees the window's
+1-D start configuration moved by the 3-D displacements: the boundary gaps, and so the boundary
 forces, are continuous at the start; with one mean offset for the window, a few millimetres of
 difference in the inner couplers' stretch became a step of the stiff boundary gear's force and
 diverged the 3-D solve 0.3 s into a 140 kPa braking run, measured), and the 1-D clock starts.
 The brake shoes follow the 1-D engine's application fraction of their vehicle
 (:class:`OneDBrakeSignal`: the filling law stays in the 1-D engine).
+
+Coupling error, measured (2026-12-15):
+
+* window replaced by its 1-D equivalent (:func:`run_window_1d`; HXD2 + 20 C80, a traction
+  run-out up to 480 kN, window 10-12, 3 s): with one 1-D step per window step the split train
+  gives the monolithic 1-D run's coupler forces exactly (largest difference 0.0 N);
+* against a smaller step (same run, 1-D sub-steps of 0.25 ms, the window stepped at ``h``,
+  against the monolithic run at 0.25 ms): the boundary couplers' peak force differs by
+  4.3 / 1.6 kN at ``h`` = 0.5 ms, 17.6 / 7.4 kN at 1 ms, 26 / 11 kN at 2 ms (of a 470 kN
+  peak). Sample by sample the runs differ by up to 80-120 kN, as much as two monolithic runs
+  at 0.5 and 0.25 ms differ from each other: the slack's run-in impacts are phase-sensitive
+  (the README's known limit), so peaks, not samples, are the measure;
+* against a run in which the neighbours are 3-D too (HXD2 + 12 C80 braking into R 300 m, cars
+  5-7 against cars 4-8 in 3-D, 1 s coupled after a 1 s settle, with one mean start offset):
+  the focus car 6's largest Y/Q 0.11332 against 0.11337, largest Q 137.24 against 137.21 kN;
+  the boundary couplers 4 and 7 against the 3-D couplers there: RMS difference 20.2 and
+  3.1 kN (peaks 103 / 56 kN sampled at 0.1 s in the 1-D record against 161 / 85 kN sampled at
+  5 ms in 3-D: the 1-D record's sampling misses the impacts' peaks).
 
 References
 ----------
