@@ -84,11 +84,11 @@ def main() -> int:
         return 0
     from trainsim3d.mbs import build_consist
     from trainsim3d.mbs.brake_shoe import BrakeSignal
-    from trainsim3d.run3d import consist_vehicles, resolve_track3d_paths
+    from trainsim3d.run3d import consist_vehicles
     from trainsim3d.run_mixed import _shoe_brakes
 
     places = m["window"]["vehicles"]
-    settings = resolve_track3d_paths(sc.track3d, sc.path)
+    settings = sc.track3d
     first, last = places[0] - 1, places[-1] - 1
     brakes = []
     for place, shoe in zip(places, _shoe_brakes(sc, places)):

@@ -35,7 +35,7 @@ import numpy as np
 
 from trainsim3d import __version__
 from trainsim3d.errors import InputError
-from trainsim3d.params.track3d import check_track3d_names
+from trainsim3d.params.track3d import SIDES, Track3dSettings
 
 CURVE_MIN_CURVATURE_1PM = 1.0 / 10000.0
 """Below this |curvature| (R > 10 km) a run counts as on tangent track: no outer rail."""
@@ -71,24 +71,36 @@ def _git_revision() -> str:
         return "unknown"
 
 
-PATH_SUFFIXES = (".toml", ".csv", ".prw", ".prr", ".txt", ".dat")
+def check_track3d_names(settings: Track3dSettings) -> None:
+    """Check the names in *settings* against the registries: track support models (a name of
+    ``trainsim3d.track.TRACK_MODELS`` or a ``.toml`` path), profiles (registered names or
+    existing files), creep laws (``trainsim3d.contact.FAST_LAWS``), irregularity files.
 
+    It lives here, not in params/, because params/ stays below track/ and contact/.
+    """
+    from trainsim3d.contact import FAST_LAWS, available_profiles
+    from trainsim3d.errors import closest_name
+    from trainsim3d.track import TRACK_MODELS
 
-def resolve_track3d_paths(settings, scenario_path: Path):
-    """``[track3d]`` values that are file names, resolved relative to the scenario file (then
-    the repository root), like every other path of a scenario."""
-    from dataclasses import replace
-
-    from trainsim3d.scenario import resolve_path
-
-    def fix(value: str) -> str:
-        return str(resolve_path(value, Path(scenario_path))) \
-            if value.lower().endswith(PATH_SUFFIXES) else value
-
-    return replace(settings, track_model=fix(settings.track_model),
-                   irregularity=fix(settings.irregularity),
-                   wheel_profiles=tuple(fix(v) for v in settings.wheel_profiles),
-                   rail_profiles=tuple(fix(v) for v in settings.rail_profiles))
+    where = settings.where
+    if settings.track_model not in TRACK_MODELS and not settings.track_model.endswith(".toml"):
+        raise InputError(f"{where} track_model: '{settings.track_model}' is not a track model"
+                         f"{closest_name(settings.track_model, TRACK_MODELS)}; valid: "
+                         f"{', '.join(TRACK_MODELS)} or a .toml path")
+    if settings.creep_law not in FAST_LAWS:
+        raise InputError(f"{where} creep_law: '{settings.creep_law}' is not valid"
+                         f"{closest_name(settings.creep_law, FAST_LAWS)}; valid: "
+                         f"{', '.join(FAST_LAWS)}")
+    for kind, names in (("wheel", settings.wheel_profiles), ("rail", settings.rail_profiles)):
+        registry = available_profiles(kind)
+        for side, name in zip(SIDES, names):
+            if name.upper() not in registry and not Path(name).is_file():
+                raise InputError(f"{where} {kind}_profile ({side}): '{name}' is neither a "
+                                 f"registered {kind} profile{closest_name(name.upper(), registry)}"
+                                 f" nor a file; registered: {', '.join(sorted(registry))}")
+    if settings.irregularity not in ("none", "fra") and not Path(settings.irregularity).is_file():
+        raise InputError(f"{where} irregularity: '{settings.irregularity}' is not 'none', 'fra' "
+                         "or an existing measured-irregularity file")
 
 
 def _check_schedule(scenario) -> None:
@@ -109,12 +121,12 @@ def consist_vehicles(scenario, places: Sequence[int] | None = None) -> list:
     """The scenario's vehicles as :class:`trainsim3d.mbs.ConsistVehicle` (``[mbs]`` data); with
     *places* (1-based consist places) only those (the window of a mixed run)."""
     from trainsim3d.params.mbs import load_mbs_wagon
-    from trainsim3d.scenario import resolve_path
 
     names = []
     for entry in scenario.raw["consist"]:
         name = entry["vehicle"]
-        ref = str(resolve_path(name, scenario.path)) if name.endswith(".toml") else name
+        local = Path(scenario.path).parent / name  # a path relative to the scenario file
+        ref = str(local) if name.endswith(".toml") and local.is_file() else name
         names.extend([ref] * int(entry.get("count", 1)))
     from trainsim3d.mbs import ConsistVehicle
 
@@ -142,7 +154,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
 
     if scenario.fidelity != "3d" or scenario.track3d is None:
         raise InputError(f"{scenario.path}: run_3d needs [scenario] fidelity = '3d'")
-    settings = resolve_track3d_paths(scenario.track3d, scenario.path)
+    settings = scenario.track3d
     check_track3d_names(settings)
     _check_schedule(scenario)
     vehicles = consist_vehicles(scenario)

@@ -39,9 +39,8 @@ from trainsim3d.longitudinal.solver import solve
 from trainsim3d.metrics.criteria import CRITERIA, evaluate
 from trainsim3d.metrics.wheels import wheel_maxima
 from trainsim3d.mixed import build_mixed_3d, start_mixed, window_rule_from_table
-from trainsim3d.params.track3d import check_track3d_names
-from trainsim3d.run3d import (_git_revision, consist_vehicles, outer_side,
-                              resolve_track3d_paths, CURVE_MIN_CURVATURE_1PM)
+from trainsim3d.run3d import (CURVE_MIN_CURVATURE_1PM, _git_revision, check_track3d_names,
+                              consist_vehicles, outer_side)
 from trainsim3d.window import Window, select_window
 
 
@@ -97,7 +96,7 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
                          "'mixed'")
     where = f"{scenario.path} [window]"
     rule = window_rule_from_table(scenario.raw.get("window", {}), where=where)
-    settings = resolve_track3d_paths(scenario.track3d, scenario.path)
+    settings = scenario.track3d  # file values resolved by the scenario loader
     check_track3d_names(settings)
     started = time.perf_counter()
     one_d = solve(scenario.model, scenario.controls, duration_s=scenario.duration_s,

@@ -15,9 +15,9 @@ Layout of a scenario file::
     [scenario]   route (a route name or path, see trainsim3d.track.load_route),
                  start_km or start_m (lead vehicle's centre), start_speed_kmh, duration_s,
                  output_interval_s, grade_sampling ("length_average" | "centre"), dt_s,
-                 fidelity ("1d": the longitudinal pass; "3d": every vehicle as a 3-D
-                 multibody model, for one to a few vehicles; "mixed": the 1-D pass, then the
-                 whole train again with a 3-D window, the default when [window] is given)
+                 fidelity ("1d"; "3d": every vehicle as a 3-D multibody model, run by
+                 trainsim3d.run3d; "mixed": the 1-D pass, then the whole train again with a
+                 3-D window, run by trainsim3d.run_mixed, the default when [window] is given)
     [brakes]     system ("ecp" | "pneumatic"), service_propagation_mps,
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
@@ -30,8 +30,9 @@ Layout of a scenario file::
                  at the same time or kilometre point may not set the same item differently
     [[faults]]   vehicle (1-based), from_s/to_s and/or from_km/to_km: a locomotive that gives
                  no traction or dynamic brake in that interval
-    [window]     the 3-D window of a mixed run (trainsim3d.mixed.WINDOW_FIELDS)
     [track3d]    settings of 3-D and mixed runs (trainsim3d.params.track3d)
+    [window]     the 3-D window of a mixed run (trainsim3d.mixed.WINDOW_FIELDS; an empty
+                 table: the default rule and span)
 
 Paths are relative to the scenario file, then to the repository root. The run must fit on
 the route: the whole train on it at the start, and the lead vehicle's run at its start speed
@@ -70,7 +71,7 @@ from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
 from trainsim3d.params.overrides import apply_overrides, split_overrides
 from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
-from trainsim3d.params.track3d import Track3dSettings, track3d_from_table
+from trainsim3d.params.track3d import Track3dSettings, resolve_track3d_paths, track3d_from_table
 from trainsim3d.params.vehicles import find_vehicle_file, load_vehicle
 from trainsim3d.track import load_route
 
@@ -157,10 +158,13 @@ class Scenario:
 @dataclass(frozen=True)
 class ScenarioRun:
     """A finished run: the scenario, the 1-D result, the summary (as written to
-    ``summary.json``) and the results folder (``None`` when nothing was written)."""
+    ``summary.json``) and the results folder (``None`` when nothing was written). For a
+    ``fidelity = "3d"`` run, ``result`` is a :class:`trainsim3d.run3d.Run3dResult` (its
+    ``histories``), for a ``"mixed"`` run a :class:`trainsim3d.run_mixed.MixedRun`; then
+    ``summary`` is the ``metrics.json`` content and ``worst`` empty."""
 
     scenario: Scenario
-    result: LongitudinalResult
+    result: LongitudinalResult | object
     summary: dict
     worst: dict
     output_dir: Path | None = None
@@ -393,7 +397,9 @@ def load_scenario(path_or_name: str | Path, *,
                          f"(needs the multibody stage); available: {', '.join(BUILT_FIDELITIES)}")
     track3d = None
     if sc["fidelity"] in ("3d", "mixed"):
-        track3d = track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]")
+        track3d = resolve_track3d_paths(
+            track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]"),
+            resolver=lambda value: str(resolve_path(value, path)))
     elif "track3d" in raw:
         raise InputError(f"{where}: [track3d] is read only by 3-D and mixed runs; set "
                          "[scenario] fidelity = '3d' or 'mixed', or remove the section")
@@ -581,6 +587,19 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
         if output_dir is not None and Path(output_dir).is_dir():
             raise type(exc)(f"{exc}; {output_dir} still holds the previous run") from None
         raise
+    if scenario.fidelity == "3d":
+        from trainsim3d.run3d import run_3d
+
+        done = run_3d(scenario, output_dir=output_dir, progress=progress, plots=plots)
+        return ScenarioRun(scenario=scenario, result=done, summary=done.metrics, worst={},
+                           output_dir=done.output_dir, wall_s=done.metrics["wall_s"])
+    if scenario.fidelity == "mixed":
+        from trainsim3d.run_mixed import run_mixed_scenario
+
+        done = run_mixed_scenario(scenario, output_dir=output_dir, progress=progress,
+                                  plots=plots)
+        return ScenarioRun(scenario=scenario, result=done, summary=done.metrics, worst={},
+                           output_dir=done.output_dir, wall_s=done.metrics["wall_s"])
     temporary = prepare_output_dir(output_dir) if output_dir is not None else None
     try:
         started = time.perf_counter()

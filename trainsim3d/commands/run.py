@@ -21,17 +21,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from trainsim3d.params.overrides import parse_assignments
-    from trainsim3d.scenario import load_scenario, run_scenario
+    from trainsim3d.scenario import run_scenario
 
     overrides = parse_assignments(args.overrides)
-    scenario = load_scenario(args.scenario, overrides=overrides)
-    if scenario.fidelity == "3d":
-        return _run_3d(scenario, args)
-    if scenario.fidelity == "mixed":
-        return _run_mixed(scenario, args)
-    done = run_scenario(scenario, output_dir=args.output_dir,
+    done = run_scenario(args.scenario, overrides=overrides, output_dir=args.output_dir,
                         progress=not args.no_progress, plots=not args.no_plots)
     scenario, result, summary = done.scenario, done.result, done.summary
+    if scenario.fidelity == "3d":
+        return _print_3d(done)
+    if scenario.fidelity == "mixed":
+        return _print_mixed(done)
     print(f"{scenario.name}: {scenario.model.n_vehicles} vehicles, {summary['simulated_s']:g} s "
           f"simulated in {done.wall_s:.1f} s ({result.steps} steps of "
           f"{result.dt_s * 1e3:.2f} ms)")
@@ -53,13 +52,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_3d(scenario, args: argparse.Namespace) -> int:
-    from trainsim3d.run3d import run_3d
-
-    result = run_3d(scenario, output_dir=args.output_dir, progress=not args.no_progress,
-                    plots=not args.no_plots)
-    m = result.metrics
-    print(f"{scenario.name}: {m['vehicles']} vehicle(s) in 3-D ({m['bodies']} bodies, "
+def _print_3d(done) -> int:
+    m = done.summary
+    print(f"{done.scenario.name}: {m['vehicles']} vehicle(s) in 3-D ({m['bodies']} bodies, "
           f"{m['contacts']} contacts), {m['duration_s']:g} s simulated after a "
           f"{m['settle_s']:g} s settle in {m['wall_s']:.1f} s")
     outer = [w for w in m["wheels"] if w["outer"]] or m["wheels"]
@@ -67,22 +62,19 @@ def _run_3d(scenario, args: argparse.Namespace) -> int:
     print(f"  largest Y/Q {worst['max_derailment_coefficient']:.3f} at v{worst['vehicle']} "
           f"ws{worst['wheelset']} {worst['side']} (max Y {worst['max_Y_kN']:.1f} kN, "
           f"max Q {worst['max_Q_kN']:.1f} kN)")
-    print(f"  results in {result.output_dir}")
+    print(f"  results in {done.output_dir}")
     return 0
 
 
-
-def _run_mixed(scenario, args: argparse.Namespace) -> int:
-    from trainsim3d.run_mixed import run_mixed_scenario
-
-    done = run_mixed_scenario(scenario, output_dir=args.output_dir,
-                              progress=not args.no_progress, plots=not args.no_plots)
-    m = done.metrics
+def _print_mixed(done) -> int:
+    m = done.summary
     w = m["window"]
-    print(f"{scenario.name}: {m['vehicles_1d']} vehicles in 1-D, window {w['vehicles']} in 3-D "
-          f"({w['reason']}), {m['span_s'][0]:g}-{m['span_s'][1]:g} s in {m['wall_s']:.1f} s")
-    failed = [c["name"] for c in m["criteria"] if c["pass"] is False]
-    print(f"  criteria: {len(m['criteria']) - len(failed)} pass, {len(failed)} fail"
-          + (f" ({', '.join(failed)})" if failed else ""))
+    print(f"{done.scenario.name}: {m['vehicles_1d']} vehicles in 1-D, window {w['vehicles']} in "
+          f"3-D ({w['reason']}), {m['span_s'][0]:g}-{m['span_s'][1]:g} s, in "
+          f"{m['wall_s']:.1f} s")
+    judged = [c for c in m["criteria"] if c["pass"] is not None]
+    failed = [c["name"] for c in judged if not c["pass"]]
+    print(f"  criteria: {len(judged) - len(failed)} of {len(judged)} limits pass"
+          + (f" (failed: {', '.join(failed)})" if failed else ""))
     print(f"  results in {done.output_dir}")
     return 0

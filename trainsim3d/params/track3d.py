@@ -29,9 +29,9 @@ Layout (every key optional; defaults in brackets)::
     speed_control_frequency_radps = 1.0   # closed-loop natural frequency of that PI
     speed_control_damping_ratio = 1.0     # closed-loop damping ratio of that PI
 
-Names of track models, profiles and creep laws are checked by :func:`check_track3d_names`
-(against the registries of trainsim3d.track and trainsim3d.contact, called by the 3-D runner
-before building), with the file and key named in the error; this module's loader checks types,
+Names of track models, profiles and creep laws are checked by
+:func:`trainsim3d.run3d.check_track3d_names` (against the registries of trainsim3d.track and
+trainsim3d.contact, before building), with the file and key named in the error; this module's loader checks types,
 ranges and combinations. Friction values on the rail head and the gauge face are separate so
 that dry, wet and lubricated-flange runs can be stated.
 """
@@ -163,36 +163,19 @@ def track3d_from_table(table: dict | None, *, where: str) -> Track3dSettings:
         speed_control_damping_ratio=v["speed_control_damping_ratio"], where=where)
 
 
-def check_track3d_names(settings: Track3dSettings, *, base_dir=None) -> None:
-    """Check the names in *settings* against the registries: track support models (a name of
-    ``trainsim3d.track.TRACK_MODELS`` or a ``.toml`` path), profiles (registered names or
-    existing files), creep laws (``trainsim3d.contact.FAST_LAWS``), irregularity files.
+PATH_SUFFIXES = (".toml", ".csv", ".prw", ".prr", ".txt", ".dat")
+"""Values of ``[track3d]`` ending so are file names (resolved like the scenario's others)."""
 
-    Imported lazily: params/ stays below track/ and contact/ in the module table; this check
-    runs in the 3-D runner, which sits above both.
-    """
-    from pathlib import Path
 
-    from trainsim3d.contact import FAST_LAWS, available_profiles
-    from trainsim3d.errors import closest_name
-    from trainsim3d.track import TRACK_MODELS
+def resolve_track3d_paths(settings: Track3dSettings, *, resolver) -> Track3dSettings:
+    """``[track3d]`` values that are file names, passed through *resolver* (the scenario
+    loader's: relative to the scenario file, then the repository root)."""
+    from dataclasses import replace
 
-    where = settings.where
-    if settings.track_model not in TRACK_MODELS and not settings.track_model.endswith(".toml"):
-        raise InputError(f"{where} track_model: '{settings.track_model}' is not a track model"
-                         f"{closest_name(settings.track_model, TRACK_MODELS)}; valid: "
-                         f"{', '.join(TRACK_MODELS)} or a .toml path")
-    if settings.creep_law not in FAST_LAWS:
-        raise InputError(f"{where} creep_law: '{settings.creep_law}' is not valid"
-                         f"{closest_name(settings.creep_law, FAST_LAWS)}; valid: "
-                         f"{', '.join(FAST_LAWS)}")
-    for kind, names in (("wheel", settings.wheel_profiles), ("rail", settings.rail_profiles)):
-        registry = available_profiles(kind)
-        for side, name in zip(SIDES, names):
-            if name.upper() not in registry and not Path(name).is_file():
-                raise InputError(f"{where} {kind}_profile ({side}): '{name}' is neither a "
-                                 f"registered {kind} profile{closest_name(name.upper(), registry)}"
-                                 f" nor a file; registered: {', '.join(sorted(registry))}")
-    if settings.irregularity not in ("none", "fra") and not Path(settings.irregularity).is_file():
-        raise InputError(f"{where} irregularity: '{settings.irregularity}' is not 'none', 'fra' "
-                         "or an existing measured-irregularity file")
+    def fix(value: str) -> str:
+        return resolver(value) if value.lower().endswith(PATH_SUFFIXES) else value
+
+    return replace(settings, track_model=fix(settings.track_model),
+                   irregularity=fix(settings.irregularity),
+                   wheel_profiles=tuple(fix(v) for v in settings.wheel_profiles),
+                   rail_profiles=tuple(fix(v) for v in settings.rail_profiles))

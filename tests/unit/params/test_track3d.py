@@ -7,8 +7,9 @@ from pathlib import Path
 import pytest
 
 from trainsim3d.errors import InputError
+from trainsim3d.params.track3d import track3d_from_table
+from trainsim3d.run3d import check_track3d_names
 from trainsim3d.scenario import load_scenario
-from trainsim3d.params.track3d import check_track3d_names, track3d_from_table
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -75,7 +76,7 @@ def test_fidelity_3d_reads_track3d(tmp_path):
 
 
 def test_fidelity_errors(tmp_path):
-    # 'mixed' is built now (trainsim3d.mixed): it loads, with the [track3d] defaults
+    # 'mixed' is built (trainsim3d.mixed): it loads, with the [track3d] defaults
     assert load_scenario(_scenario(tmp_path, "", fidelity="mixed")).fidelity == "mixed"
     with pytest.raises(InputError, match="fidelity: '2d' is not valid"):
         load_scenario(_scenario(tmp_path, "", fidelity="2d"))
