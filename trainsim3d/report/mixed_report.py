@@ -40,11 +40,16 @@ def _plot_yq(histories, metrics, path: Path) -> Path:
         dc = derailment_coefficient(histories[f"{base}_Y_kN"] * 1e3,
                                     histories[f"{base}_Q_kN"] * 1e3, side=side)
         ax.plot(t, dc, lw=0.7, label=f"car {places[vehicle - 1]} ws{wheelset} {side}")
+    lines: dict[float, list[str]] = {}
     for c in metrics["criteria"]:
         if "derailment" in c["metric"]:
-            ax.axhline(c["limit"], ls="--", color="k", lw=0.8)
-            ax.annotate(f"{c['name']} {c['metric']} {c['limit']:g} ({c['status']})",
-                        (t[0], c["limit"]), fontsize=7, va="bottom")
+            lines.setdefault(float(c["limit"]), []).append(
+                f"{c['name']} {c['metric'].replace('max_derailment_coefficient', 'Y/Q')} "
+                f"({c['status']})")
+    for limit, labels in lines.items():
+        ax.axhline(limit, ls="--", color="k", lw=0.8)
+        ax.annotate(f"{limit:g}: " + "; ".join(labels), (t[0], limit), fontsize=7,
+                    va="bottom")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("Y/Q (raw)")
     ax.set_title("derailment coefficient of the 3-D window's wheels")
