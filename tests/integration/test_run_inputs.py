@@ -155,8 +155,7 @@ def test_runs_too_large_for_the_machine_are_refused_before_allocating():
     ({"driving.2.at_s": 0.0, "driving.2.air_brake": "release",
       "driving.1.air_brake": "service"},
      r"\[\[driving\]\] #2: sets the air brake at at_s = 0 differently from \[\[driving\]\] #1"),
-    ({"scenario.fidelity": "3d"}, r"fidelity: '3d' is not built yet"),
-    ({"scenario.fidelity": "mixed"}, r"fidelity: 'mixed' is not built yet"),
+    ({"scenario.fidelity": "2d"}, r"fidelity: '2d' is not valid"),
     ({"scenario.start_sped_kmh": 50.0}, r"unknown key 'start_sped_kmh' \(did you mean "
                                         r"'start_speed_kmh'\?\)"),
     ({"scenari.start_speed_kmh": 50.0}, r"unknown section 'scenari' \(did you mean "
