@@ -12,7 +12,8 @@ One entry point for the command line, the examples and the tests:
 Layout of a scenario file::
 
     [meta]       name, source, description
-    [scenario]   route (a route name or path, see trainsim3d.track.load_route),
+    [scenario]   route (a route name such as "slope_minus12_permille" or a path, see
+                 trainsim3d.track.load_route),
                  start_km or start_m (lead vehicle's centre), start_speed_kmh, duration_s,
                  output_interval_s, grade_sampling ("length_average" | "centre"), dt_s,
                  fidelity ("1d"; "3d": every vehicle as a 3-D multibody model, run by
@@ -21,7 +22,7 @@ Layout of a scenario file::
     [brakes]     system ("ecp" | "pneumatic"), service_propagation_mps,
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
-    [[consist]]  vehicle (name in vehicles/ or path), count, traction_group
+    [[consist]]  vehicle (a name such as "c80" or a path), count, traction_group
     [[driving]]  at_s or at_km; notch (every group) or notches = [g1, g2, ...] (within each
                  locomotive's range, whole unless its handle is continuous, at most one
                  value per traction group);
@@ -34,9 +35,10 @@ Layout of a scenario file::
     [window]     the 3-D window of a mixed run (trainsim3d.mixed.WINDOW_FIELDS; an empty
                  table: the default rule and span)
 
-Paths are relative to the scenario file, then to the repository root. The run must fit on
-the route: the whole train on it at the start, and the lead vehicle's run at its start speed
-within it (a lead that still leaves the route, by accelerating, stops the solve).
+Names and relative paths are found along the search path of trainsim3d.params.datapath: the
+scenario's own folder, then the folders of $TRAINSIM3D_PATH, then the shipped data. The run
+must fit on the route: the whole train on it at the start, and the lead vehicle's run at its
+start speed within it (a lead that still leaves the route, by accelerating, stops the solve).
 
 Overrides (``load_scenario(..., overrides={...})``, ``trainsim3d run --set KEY=VALUE``) are
 dotted keys of the raw tables (:mod:`trainsim3d.params.overrides`): ``scenario.start_speed_kmh``,
@@ -70,13 +72,16 @@ from trainsim3d.longitudinal.result import LongitudinalResult
 from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
 from trainsim3d.params.overrides import apply_overrides, split_overrides
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.datapath import data_names, find_data_file
+from trainsim3d.params.schema import (Field, check_interval, check_sections, check_table,
+                                      read_toml)
 from trainsim3d.params.track3d import Track3dSettings, resolve_track3d_paths, track3d_from_table
 from trainsim3d.params.vehicles import find_vehicle_file, load_vehicle
 from trainsim3d.track import load_route
 
-SECTIONS = ("meta", "scenario", "brakes", "consist", "driving", "faults", "window", "output",
-            "track3d")
+TABLE_SECTIONS = ("meta", "scenario", "brakes", "window", "output", "track3d")
+ARRAY_SECTIONS = ("consist", "driving", "faults")
+SECTIONS = TABLE_SECTIONS + ARRAY_SECTIONS
 OVERRIDE_FILES = ("vehicles", "route")
 FIDELITIES = ("1d", "3d", "mixed")
 BUILT_FIDELITIES = ("1d", "3d", "mixed")
@@ -173,22 +178,22 @@ class ScenarioRun:
 
 
 def resolve_path(value: str, base: Path) -> Path:
-    """A data path relative to the scenario file, else to the repository root."""
-    candidate = base.parent / value
-    if candidate.exists():
-        return candidate
-    return repo_data_dir(".") / value
+    """A route named (``"slope_minus12_permille"``) or given by path in the scenario file
+    *base*, found along the search path of :mod:`trainsim3d.params.datapath` starting in the
+    scenario's folder; if none holds it, the path relative to that folder (for the error)."""
+    found = find_data_file("track", value, base=base.parent)
+    return found if found is not None else base.parent / value
 
 
 def find_scenario_file(name_or_path: str | Path) -> Path:
-    """A scenario path as given, or a bare name looked up in ``scenarios/``."""
+    """A scenario file given by path, or by name along the search path (``scenarios/``)."""
     path = Path(name_or_path)
     if path.is_file():
         return path
-    candidate = repo_data_dir("scenarios") / f"{name_or_path}.toml"
-    if candidate.is_file():
-        return candidate
-    names = sorted(p.stem for p in repo_data_dir("scenarios").glob("*.toml"))
+    found = find_data_file("scenarios", path)
+    if found is not None:
+        return found
+    names = data_names("scenarios")
     raise InputError(f"{path}: scenario file not found{closest_name(str(name_or_path), names)};"
                      f" shipped scenarios: {', '.join(names)}")
 
@@ -254,9 +259,8 @@ def _consist(raw: dict, path: Path, where: str, vehicle_overrides: dict) -> list
     for i, c in enumerate(entries, start=1):
         name = c["vehicle"]
         if name not in cache:
-            ref = name if not name.endswith(".toml") else str(resolve_path(name, path))
             try:
-                find_vehicle_file(ref)
+                ref = find_vehicle_file(name, base=path.parent)
             except InputError as exc:
                 raise InputError(f"{where} [[consist]] #{i} vehicle: {exc}") from None
             cache[name] = load_vehicle(ref, overrides=by_vehicle.get(name))
@@ -341,6 +345,8 @@ def _faults(raw: dict, where: str, vehicles: list) -> tuple:
                              f"{locos}")
         if f["from_s"] is None and f["from_km"] is None:
             raise InputError(f"{w}: give from_s/to_s or from_km/to_km")
+        check_interval(f, "from_s", "to_s", where=w, unit="s")
+        check_interval(f, "from_km", "to_km", where=w, unit="km")
         faults.append(Zone(
             vehicle=k,
             from_m=f["from_km"] * 1000.0 if f["from_km"] is not None else math.inf,
@@ -381,13 +387,8 @@ def load_scenario(path_or_name: str | Path, *,
     where = str(path)
     groups = split_overrides(overrides, prefixes=OVERRIDE_FILES, where=where, sections=SECTIONS)
     raw = apply_overrides(read_toml(path), groups[""], where=where)
-    for key in raw:
-        if key not in SECTIONS:
-            raise InputError(f"{where}: unknown section [{key}]{closest_name(key, SECTIONS)}; "
-                             f"valid: {', '.join(SECTIONS)}")
-    for key in ("meta", "scenario", "consist"):
-        if key not in raw:
-            raise InputError(f"{where}: missing section [{key}]")
+    check_sections(raw, where=where, tables=TABLE_SECTIONS, arrays=ARRAY_SECTIONS,
+                   required=("meta", "scenario", "consist"))
     meta = check_table(raw["meta"], META, where=f"{where} [meta]")
     sc = check_table(raw["scenario"], SCENARIO, where=f"{where} [scenario]")
     if sc["fidelity"] is None:

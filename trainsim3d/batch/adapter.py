@@ -69,9 +69,7 @@ def find_scenario(name_or_path: str | Path, *, where: str = "") -> Path:
 def _vehicle_file(name: str, scenario_path: Path) -> Path:
     from trainsim3d.params.vehicles import find_vehicle_file
 
-    if name.endswith(".toml"):
-        return _loader().resolve_path(name, scenario_path).resolve()
-    return find_vehicle_file(name).resolve()
+    return find_vehicle_file(name, base=scenario_path.parent).resolve()
 
 
 def _route_file(route: str, scenario_path: Path) -> Path:

@@ -31,11 +31,12 @@ import numpy as np
 
 from trainsim3d.errors import InputError, closest_name
 from trainsim3d.params import coupler_layout as cp
+from trainsim3d.params.datapath import data_names, describe_search, find_data_file
 from trainsim3d.params.overrides import apply_overrides
 from trainsim3d.params.resistance_coefficients import (CURVE_RESISTANCE_LAWS,
                                                        curve_resistance_coefficient_n_m,
                                                        tbt1407_to_abc)
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import Field, check_sections, check_table, read_toml
 from trainsim3d.params.specs import (BLOCK_FRICTION_NAMES, BRAKE_LAWS, FILLING_CURVE_NAMES,
                                      TRACTION_LAWS, VEHICLE_KINDS, BrakeSpec, TractionSpec,
                                      VehicleSpec)
@@ -131,27 +132,35 @@ TRACTION = (Field("notches", "int", min=1, max=100),
             Field("max_dynamic_brake_power_w", required=False, default=0.0, min=0.0, max=5e7,
                   dimension="power", unit="W"),
             Field("adhesion_coefficient", required=False, default=math.inf, min=0.01, max=1.0),
-            Field("table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0),
+            Field("table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0,
+                  increasing=True, unit="km/h"),
             Field("table_force_kn", "any", required=False, default=()),
-            Field("db_table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0),
+            Field("db_table_speed_kmh", "list", required=False, default=(), min=0.0, max=400.0,
+                  increasing=True, unit="km/h"),
             Field("db_table_force_kn", "any", required=False, default=()))
 
 
 def vehicle_names() -> list[str]:
-    """Names of the vehicle files shipped in ``vehicles/``."""
-    return sorted(p.stem for p in repo_data_dir("vehicles").glob("*.toml"))
+    """Names of the vehicle files in the ``vehicles/`` folders of the search path (shipped and
+    ``$TRAINSIM3D_PATH``, see :mod:`trainsim3d.params.datapath`)."""
+    return data_names("vehicles")
 
 
-def find_vehicle_file(name_or_path: str | Path) -> Path:
-    """Resolve a vehicle name (``"c80"``) or a path to its file; unknown names list the valid."""
+def find_vehicle_file(name_or_path: str | Path, *, base: str | Path | None = None) -> Path:
+    """Resolve a vehicle name (``"c80"``) or a path to its file; unknown names list the valid.
+
+    Without *base* an existing path is taken as given; otherwise, and for names, the search
+    path of :mod:`trainsim3d.params.datapath` is used, starting in the folder *base* (the
+    scenario's own folder).
+    """
     path = Path(name_or_path)
-    if path.suffix == ".toml":
-        if not path.is_file():
-            raise InputError(f"{path}: vehicle file not found")
+    if base is None and path.suffix == ".toml" and path.is_file():
         return path
-    candidate = repo_data_dir("vehicles") / f"{name_or_path}.toml"
-    if candidate.is_file():
-        return candidate
+    found = find_data_file("vehicles", path, base=base)
+    if found is not None:
+        return found
+    if path.suffix or len(path.parts) > 1:
+        raise InputError(f"{path}: vehicle file not found; searched {describe_search(base=base)}")
     names = vehicle_names()
     raise InputError(f"unknown vehicle '{name_or_path}'{closest_name(str(name_or_path), names)};"
                      f" valid: {', '.join(names)}")
@@ -179,7 +188,7 @@ def _put_table(row: np.ndarray, n_index: int, x_offset: int, f_offset: int, xs, 
 def coupler_row(table: dict, *, where: str) -> tuple[np.ndarray, str]:
     """Coupler parameter row from a ``[coupler]`` table (validated)."""
     model = table.get("model")
-    if model not in COUPLER_FIELDS:
+    if not isinstance(model, str) or model not in COUPLER_FIELDS:
         raise InputError(f"{where} model: unknown draft-gear model '{model}'"
                          f"{closest_name(str(model), COUPLER_FIELDS)}; valid: "
                          f"{', '.join(COUPLER_FIELDS)}")
@@ -242,22 +251,20 @@ def _effort_table(value, points: int, notches: int, *, where: str) -> tuple:
 
 
 def load_vehicle(name_or_path: str | Path, *,
-                 overrides: Mapping[str, object] | None = None) -> VehicleSpec:
+                 overrides: Mapping[str, object] | None = None,
+                 base: str | Path | None = None) -> VehicleSpec:
     """Read, check and convert a vehicle file (see the module docstring for its layout).
 
+    *name_or_path* is found as :func:`find_vehicle_file` says (*base*: the scenario's folder).
     *overrides* maps dotted keys of the file (``vehicle.mass_kg``, ``brake.fill_time_s``) to
     values set before validation (:mod:`trainsim3d.params.overrides`).
     """
-    path = find_vehicle_file(name_or_path)
+    path = find_vehicle_file(name_or_path, base=base)
     raw = apply_overrides(read_toml(path), overrides, where=str(path))
-    for section in raw:
-        if section not in LONGITUDINAL_SECTIONS + THREE_D_SECTIONS:
-            valid = LONGITUDINAL_SECTIONS + THREE_D_SECTIONS
-            raise InputError(f"{path}: unknown section [{section}]{closest_name(section, valid)};"
-                             f" valid: {', '.join(valid)}")
-    for section in ("meta", "vehicle", "resistance", "coupler", "brake"):
-        if section not in raw:
-            raise InputError(f"{path}: missing section [{section}]")
+    # the 3-D blocks are read by the 3-D builders; here only their presence is allowed
+    check_sections(raw, where=str(path), tables=LONGITUDINAL_SECTIONS,
+                   other=THREE_D_SECTIONS,
+                   required=("meta", "vehicle", "resistance", "coupler", "brake"))
     meta = check_table(raw["meta"], META, where=f"{path} [meta]")
     veh = check_table(raw["vehicle"], VEHICLE, where=f"{path} [vehicle]")
     mass = veh["mass_kg"]

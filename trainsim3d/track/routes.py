@@ -5,7 +5,7 @@ Route TOML format
 ::
 
     [meta]                       # required: where the route comes from
-    source = "seeds/001 section 5.2"
+    source = "TRAIN_TRACK_2016 section 5.2"
     citation = "Liu et al., Vehicle System Dynamics 54(11), 2016"
     notes = "..."                # optional free text (assumptions)
 
@@ -46,7 +46,7 @@ Route TOML format
     gradient = "-12 permille"    # gradient from this point on
     radius_m = 10000.0           # vertical curve radius centred on the point (0: none), eq. 13
 
-A file may instead import a GIS feature table (``measured-run-format.md``)::
+A file may instead import a GIS feature table (``docs/measured-run-format.md``)::
 
     [gis]
     file = "gis/sample_offset_track.csv"   # relative to the TOML file
@@ -57,6 +57,10 @@ A file may instead import a GIS feature table (``measured-run-format.md``)::
 
 with the ``[route]`` keys ``gauge_m``, ``rail_spacing_m``, ``max_cant_m``, ``runoff`` and the
 start position and heading also valid. ``load_route("...csv")`` imports a table with the defaults.
+
+References
+----------
+TRAIN_TRACK_2016
 """
 
 from __future__ import annotations
@@ -67,13 +71,21 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.errors import InputError, closest_name
+from trainsim3d.params.datapath import data_folders, find_data_file
 from trainsim3d.params.overrides import apply_overrides
-from trainsim3d.params.schema import Field, check_table, read_toml, repo_data_dir
+from trainsim3d.params.schema import Field, check_sections, check_table, read_toml
 from trainsim3d.track.alignment import (ELEMENT_TYPES, Alignment, ElementSpec, VerticalPoint,
                                         build_alignment)
 from trainsim3d.track.geometry import RUNOFF_SHAPES
 from trainsim3d.track.gis import GisFeatures, read_gis_features
 from trainsim3d.units import G_MPS2
+
+MAX_KILOMETRE_POINT_M = 1.0e7
+"""Kilometre points and plan coordinates (m): 10 000 km, longer than any railway line."""
+MAX_ELEMENT_LENGTH_M = 1.0e6
+"""Longest plan element (m); absurd lengths would overflow the clothoid formulas."""
+MAX_RADIUS_M = 1.0e6
+"""Largest plan or vertical radius (m); straighter track is a tangent."""
 
 META_FIELDS = [
     Field("source", "str", doc="where the data come from"),
@@ -87,26 +99,34 @@ _PLACEMENT_FIELDS = [
           min=0.5, max=3.0),
     Field("rail_spacing_m", dimension="length", unit="m", required=False, default=1.5,
           min=0.5, max=3.5),
-    Field("start_x_m", dimension="length", unit="m", required=False, default=0.0),
-    Field("start_y_m", dimension="length", unit="m", required=False, default=0.0),
-    Field("start_heading_deg", dimension="angle", unit="deg", required=False, default=0.0),
-    Field("start_elevation_m", dimension="length", unit="m", required=False, default=0.0),
+    Field("start_x_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
+    Field("start_y_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
+    Field("start_heading_deg", dimension="angle", unit="deg", required=False, default=0.0,
+          min=-360.0, max=360.0),
+    Field("start_elevation_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-1000.0, max=9000.0),
     Field("max_cant_m", dimension="length", unit="m", required=False, default=0.180,
           min=0.0, max=0.300),
     Field("runoff", "str", required=False, default="linear", choices=tuple(RUNOFF_SHAPES)),
 ]
 
 ROUTE_FIELDS = _PLACEMENT_FIELDS + [
-    Field("start_m", dimension="length", unit="m", required=False, default=0.0),
+    Field("start_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
     Field("start_gradient", dimension="gradient", unit="", required=False, default=0.0,
           min=-0.1, max=0.1),
-    Field("min_radius_m", dimension="length", unit="m", required=False, default=50.0, min=1.0),
+    Field("min_radius_m", dimension="length", unit="m", required=False, default=50.0, min=1.0,
+          max=1.0e5),
 ]
 
 _COMMON_ELEMENT_FIELDS = [
     Field("type", "str", choices=ELEMENT_TYPES),
-    Field("length_m", dimension="length", unit="m", min=0.0, min_inclusive=False),
-    Field("start_m", dimension="length", unit="m", required=False, default=None),
+    Field("length_m", dimension="length", unit="m", min=0.0, min_inclusive=False,
+          max=MAX_ELEMENT_LENGTH_M),
+    Field("start_m", dimension="length", unit="m", required=False, default=None,
+          min=-MAX_KILOMETRE_POINT_M, max=MAX_KILOMETRE_POINT_M),
     Field("label", "str", required=False, default=""),
 ]
 ELEMENT_FIELDS = {
@@ -114,32 +134,35 @@ ELEMENT_FIELDS = {
     "clothoid": _COMMON_ELEMENT_FIELDS + [
         Field("runoff", "str", required=False, default=None, choices=tuple(RUNOFF_SHAPES)),
         Field("runoff_length_m", dimension="length", unit="m", required=False, default=None,
-              min=0.0, min_inclusive=False),
+              min=0.0, min_inclusive=False, max=MAX_ELEMENT_LENGTH_M),
     ],
     "circular": _COMMON_ELEMENT_FIELDS + [
-        Field("radius_m", dimension="length", unit="m",
+        Field("radius_m", dimension="length", unit="m", min=-MAX_RADIUS_M, max=MAX_RADIUS_M,
               doc="signed radius, positive for a left curve"),
-        Field("cant_m", dimension="length", unit="m", required=False, default=0.0),
+        Field("cant_m", dimension="length", unit="m", required=False, default=0.0,
+              min=-1.0, max=1.0),
     ],
 }
 
 VERTICAL_FIELDS = [
-    Field("s_m", dimension="length", unit="m"),
+    Field("s_m", dimension="length", unit="m", min=-MAX_KILOMETRE_POINT_M,
+          max=MAX_KILOMETRE_POINT_M),
     Field("gradient", dimension="gradient", unit="", min=-0.1, max=0.1),
-    Field("radius_m", dimension="length", unit="m", required=False, default=0.0),
+    Field("radius_m", dimension="length", unit="m", required=False, default=0.0,
+          min=-MAX_RADIUS_M, max=MAX_RADIUS_M),
     Field("label", "str", required=False, default=""),
 ]
 
 GIS_FIELDS = [
     Field("file", "str", doc="GIS feature table, relative to the route file"),
     Field("transition_length_m", dimension="length", unit="m", required=False, default=40.0,
-          min=0.0),
+          min=0.0, max=2000.0),
     Field("design_speed_kmh", dimension="speed", unit="km/h", required=False, default=0.0,
-          min=0.0),
+          min=0.0, max=400.0),
     Field("vertical_curve_radius_m", dimension="length", unit="m", required=False,
-          default=10000.0, min=0.0),
+          default=10000.0, min=0.0, max=MAX_RADIUS_M),
     Field("min_grade_change", dimension="gradient", unit="", required=False, default=0.002,
-          min=0.0),
+          min=0.0, max=0.2),
 ]
 
 
@@ -236,21 +259,21 @@ def alignment_from_gis(features: GisFeatures, *, transition_length_m: float = 40
 
 
 def resolve_route_path(path: str | Path) -> Path:
-    """A route path as given, or a bare name looked up in the checkout's ``track/`` folder."""
+    """A route path as given, or a name or relative path looked up along the search path
+    (``$TRAINSIM3D_PATH``, then the shipped ``track/``; see :mod:`trainsim3d.params.datapath`)."""
     path = Path(path)
     if path.is_file():
         return path
-    for candidate in (repo_data_dir("track") / path, repo_data_dir("track") / f"{path}.toml"):
-        if candidate.is_file():
-            return candidate
-    return path
+    found = find_data_file("track", path)
+    return found if found is not None else path
 
 
 def load_route(path: str | Path, *, overrides: Mapping[str, object] | None = None
                ) -> Alignment:
     """Load a route ``.toml`` file (format in this module's docstring) or a GIS ``.csv`` table.
 
-    A bare name such as ``"curve_r400_h100_l80"`` is looked up in ``track/``. Every error is an
+    A bare name such as ``"curve_r400_h100_l80"`` is looked up in the ``track/`` folders of the
+    search path (``$TRAINSIM3D_PATH``, then the shipped data). Every error is an
     :class:`~trainsim3d.errors.InputError` naming the file and the element, point or key.
     *overrides* maps dotted keys of a ``.toml`` route file (``route.start_m``,
     ``elements.2.radius_m``) to values set before validation
@@ -259,8 +282,8 @@ def load_route(path: str | Path, *, overrides: Mapping[str, object] | None = Non
     path = resolve_route_path(path)
     if not path.is_file():
         names = route_names()
-        raise InputError(f"{path}: route file not found; give a path or one of the names in "
-                         f"track/{closest_name(str(path), names)}: {', '.join(names)}")
+        raise InputError(f"{path}: route file not found; give a path or one of the route "
+                         f"names{closest_name(path.stem, names)}: {', '.join(names)}")
     if path.suffix.lower() == ".csv":
         if overrides:
             raise InputError(f"{path}: a GIS feature table has no keys to override "
@@ -270,10 +293,8 @@ def load_route(path: str | Path, *, overrides: Mapping[str, object] | None = Non
         raise InputError(f"{path}: a route is a .toml route file or a .csv GIS feature table")
     data = apply_overrides(read_toml(path), overrides, where=str(path))
     where = str(path)
-    known = ("meta", "route", "elements", "vertical", "gis")
-    for key in data:
-        if key not in known:
-            raise InputError(f"{where}: unknown section [{key}]; valid: {', '.join(known)}")
+    check_sections(data, where=where, tables=("meta", "route", "gis"),
+                   arrays=("elements", "vertical"), required=("meta",))
     meta = check_table(data.get("meta"), META_FIELDS, where=f"{where} [meta]")
     if "gis" in data:
         for key in ("elements", "vertical"):
@@ -300,7 +321,7 @@ def load_route(path: str | Path, *, overrides: Mapping[str, object] | None = Non
     for k, table in enumerate(raw_elements):
         label = f"{where} [[elements]] {k + 1}"
         kind = table.get("type") if isinstance(table, dict) else None
-        if kind not in ELEMENT_FIELDS:
+        if not isinstance(kind, str) or kind not in ELEMENT_FIELDS:
             check_table(table, _COMMON_ELEMENT_FIELDS[:1], where=label, allow_extra=True)
         values = check_table(table, ELEMENT_FIELDS[kind], where=f"{label} ({kind})")
         elements.append(ElementSpec(
@@ -327,9 +348,13 @@ def load_route(path: str | Path, *, overrides: Mapping[str, object] | None = Non
 
 
 def route_names() -> list[str]:
-    """Names of the route files shipped in the checkout's ``track/`` folder."""
-    folder = repo_data_dir("track")
-    return sorted(p.stem for p in folder.glob("*.toml") if _is_route_file(p))
+    """Names of the route files in the ``track/`` folders of the search path (shipped and
+    ``$TRAINSIM3D_PATH``); the first file of a name along the path is the one that counts."""
+    found: dict[str, Path] = {}
+    for folder in data_folders("track"):
+        for p in sorted(folder.glob("*.toml")):
+            found.setdefault(p.stem, p)
+    return sorted(name for name, p in found.items() if _is_route_file(p))
 
 
 def _is_route_file(path: Path) -> bool:

@@ -45,7 +45,7 @@ def test_fading_cosine_is_the_seeds002_type1_shape():
     x = np.linspace(-7.5, 7.5, 31)
     values = no_irregularity().with_defects(defect).at(500.0 + x)
     expected = a * np.cos(2 * np.pi * x / length) / (1 + b * x ** 2)
-    # lateral, same on both rails (seeds/002: both threads without shift)
+    # lateral, same on both rails (PASSENGER_BRAKING: both threads without shift)
     assert np.allclose(values.left_lateral_m, expected, atol=1e-15)
     assert np.allclose(values.right_lateral_m, expected, atol=1e-15)
     assert np.all(values.left_vertical_m == 0)
@@ -106,7 +106,8 @@ def test_measured_file_errors_name_row_and_column(tmp_path):
     path = tmp_path / "irr.csv"
     path.write_text("s_m,left_vertical_m,right_vertical_m,left_lateral_m,right_lateral_m\n"
                     "0,0,0,0,0\n1,0,x,0,0\n")
-    with pytest.raises(InputError, match="row 3 column right_vertical_m: expected a number, got 'x'"):
+    with pytest.raises(InputError,
+                       match="row 3, column right_vertical_m: expected a number, got 'x'"):
         read_measured_irregularity(path)
     path.write_text("s_m,left_vertical_m,right_vertical_m,left_lateral_m,right_lateral_m\n"
                     "0,0,0,0,0\n0,0,0,0,0\n")

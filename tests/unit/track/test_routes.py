@@ -181,7 +181,7 @@ def test_bad_element_keys(tmp_path, bad, message):
 
 
 def test_missing_meta_and_unknown_name(tmp_path):
-    with pytest.raises(InputError, match=r"\[meta\]: expected a table"):
+    with pytest.raises(InputError, match=r"missing section \[meta\]"):
         load_route(write(tmp_path, '[[elements]]\ntype = "tangent"\nlength_m = 5\n'))
     with pytest.raises(InputError, match="did you mean 'curve_r300'"):
         load_route("curve_r30")
@@ -222,7 +222,7 @@ def test_gis_import_keeps_the_gis_curves_and_grades():
 
 
 def test_csv_loads_directly():
-    from trainsim3d.params.schema import repo_data_dir
-    route = load_route(repo_data_dir("track") / GIS_SAMPLE)
+    from trainsim3d.params.datapath import shipped_data_dir
+    route = load_route(shipped_data_dir() / "track" / GIS_SAMPLE)
     assert route.end_m == 47000.0
     assert route.curvature(600.0) == pytest.approx(-1e-3, rel=1e-14)
