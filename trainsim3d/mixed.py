@@ -63,9 +63,7 @@ Coupling error, measured (2026-12-15):
 
 References
 ----------
-Liu P., Wang K., Zhai W. et al., Establishment and verification of three-dimensional dynamic
-model for heavy-haul train-track coupled system, Vehicle System Dynamics 54(11), 1511-1537
-(2016), section 5.1 (the mixed model's solving flow) and 5.2-5.3 (window size).
+TRAIN_TRACK_2016, section 5.1 (the mixed model's solving flow), sections 5.2-5.3 (window size).
 """
 
 from __future__ import annotations
