@@ -9,18 +9,25 @@ shoe touches the tread at ``r_s = s_in r x + side b z`` from the centre (``s_in 
 bogie's front wheelset, whose shoe is behind it, ``+1`` for the rear one; ``b`` the tread's
 half spacing, ``r`` the rolling radius).
 
-* **Normal force** per shoe, the block force of the 1-D engine: ``N0 = beta K_max`` with the
+* **Normal force** per shoe, the block force of the 1-D engine: ``N0 = beta c K_max`` (``c``
+  the signal's level, 1 in service, the emergency cylinder level in emergency) with the
   application fraction ``beta`` of the brake signal (:class:`BrakeSignal`, the 1-D engine's
   filling law :func:`trainsim3d.forces.brakes.fill_toward`) and ``K_max`` the vehicle's
   ``[brake] block_force_max_n`` (the rigging and cylinder of the curving-under-braking study's
   eq. 1 and the 2016 VSD model's eq. 4, as the 1-D loader computes it).
 * **Beam restraint** (curving-under-braking study, section 3 and its Figure 6): the lever
-  pushes the beam with a constant force ``2 N0``; when the wheelset yaws by ``psi`` against the
-  side frame, the beam's two shoes share it unequally through their contact stiffness
-  ``k_c``: ``N = N0 -+ k_c b psi s_in`` (left/right), each kept in ``[0, 2 N0]``. That gives
-  the yaw moment ``-2 k_c b^2 psi`` while both shoes bear (a restraint in proportion to the
-  shoe force, capped at ``2 N0 b``), and pushes the wheelset outward with ``2 N0``
-  against its primary suspension (the closing of the longitudinal gap of Figure 6).
+  pushes the beam with a constant force ``2 N0``; the beam floats along the track, its ends
+  guided by the two side frames. When the tread points move toward their shoes by different
+  amounts ``a_l``, ``a_r`` relative to the side frames (the wheelset yawing by ``psi`` against
+  them: ``a = -+ s_in b psi``), the two shoes share ``2 N0`` unequally through their contact
+  stiffness ``k_c``: ``N_l,r = N0 +- k_c (a_l - a_r) / 2``, each kept in ``[0, 2 N0]``. That
+  gives the yaw moment ``-2 k_c b^2 psi`` while both shoes bear (a restraint in proportion to
+  the shoe force, capped at ``2 N0 b``), and pushes the wheelset outward with ``2 N0``
+  against its primary suspension (the closing of the longitudinal gap of Figure 6). The share
+  is taken from the state at the start of each step and held over it (explicit: the two
+  shoes are separate elements; at ``omega h`` = 0.09 for the shoes' yaw stiffness on a
+  wheelset the lag is negligible). Measured: taking each shoe's yaw against its own side
+  frame instead unloaded one shoe entirely on the R 300 m curve (the bogie's warp).
 * **Friction**: ``phi N`` with ``phi`` the block friction law of the vehicle
   (:func:`trainsim3d.forces.brakes.block_friction`, on the force per block in kN and the
   sliding speed in km/h), against the sliding velocity ``v_t`` of the wheel's surface over the
@@ -83,11 +90,12 @@ class BrakeSignal:
     levels above 1 allowed); they reach the vehicle ``delay_s`` later, and the fraction moves
     toward the latest arrived target by :func:`~trainsim3d.forces.brakes.fill_toward` at
     ``apply_rate_per_s`` / ``release_rate_per_s`` (1 / fill time, 1 / release time).
+    ``level`` scales the block force as the 1-D engine's emergency cylinder level does.
     """
 
     def __init__(self, events: Sequence[tuple[float, float]], *, delay_s: float = 0.0,
                  apply_rate_per_s: float, release_rate_per_s: float,
-                 filling_curve: str = "linear") -> None:
+                 filling_curve: str = "linear", level: float = 1.0) -> None:
         if filling_curve not in FILLING_CURVES:
             raise InputError(f"brake signal: filling curve '{filling_curve}'; valid: "
                              f"{', '.join(FILLING_CURVES)}")
@@ -99,6 +107,10 @@ class BrakeSignal:
             if not (math.isfinite(t) and math.isfinite(v) and v >= 0.0):
                 raise InputError(f"brake signal: event ({t}, {v}); expected a finite time and "
                                  "a target >= 0")
+        if not (level > 0.0 and math.isfinite(level)):
+            raise InputError(f"brake signal: level {level!r}; expected > 0 (1 for service, the "
+                             "vehicle's emergency_level in emergency)")
+        self.level = float(level)
         self.delay_s = float(delay_s)
         self.apply_rate_per_s = float(apply_rate_per_s)
         self.release_rate_per_s = float(release_rate_per_s)
@@ -112,7 +124,7 @@ class BrakeSignal:
         return BrakeSignal(self.events, delay_s=self.delay_s + extra_s,
                            apply_rate_per_s=self.apply_rate_per_s,
                            release_rate_per_s=self.release_rate_per_s,
-                           filling_curve=self.filling_curve)
+                           filling_curve=self.filling_curve, level=self.level)
 
     def target(self, t_s: float) -> float:
         target = 0.0
@@ -137,6 +149,7 @@ class _ShoeState:
     def __init__(self) -> None:
         self.normal_n = 0.0  # N0 of the current step
         self.mu = 0.0        # block friction of the current step
+        self.share_n = 0.0   # N_left - N0 = N0 - N_right of the current step
         self.power_w = 0.0   # dissipation at the start of the step
         self.work_j = 0.0
 
@@ -163,7 +176,7 @@ class BrakeShoeHandle:
         for (side, _), law, obj in zip(SIDES, self._laws, self._elements):
             d, phi, v, omega = _kinematics(model, obj)
             normal, friction, _ = law.forces(d, phi, v, omega)
-            out[side] = (normal, float(np.linalg.norm(friction)))
+            out[side] = (normal, math.hypot(friction[1], friction[2]))
         return out
 
     def braking_moment_nm(self, model: MbsModel) -> float:
@@ -173,7 +186,7 @@ class BrakeShoeHandle:
         for law, obj in zip(self._laws, self._elements):
             d, phi, v, omega = _kinematics(model, obj)
             _, friction, arm = law.forces(d, phi, v, omega)
-            moment = np.cross(arm, friction)[2]
+            moment = arm[0] * friction[1] - arm[1] * friction[0]
             spin = omega[2]
             total += -math.copysign(1.0, spin) * moment if spin != 0.0 else abs(moment)
         return float(total)
@@ -205,41 +218,53 @@ class _ShoeLaw:
         self.state = state
         self.side_sign = side_sign
         self.inward_sign = inward_sign
-        self.arm = np.array([inward_sign * radius_m, 0.0, side_sign * half_spacing_m])
+        self.arm = (inward_sign * radius_m, 0.0, side_sign * half_spacing_m)
         self.k_c = data.beam_contact_stiffness_n_per_m
         self.half_spacing_m = half_spacing_m
         self.v_reg = data.regularisation_speed_mps
 
     def forces(self, d, phi, v, omega):
-        """``(normal N, friction vector on the wheel, arm)`` (N, N, m) in element axes."""
+        """``(normal N, friction vector on the wheel, arm)`` (N, N, m) in element axes.
+
+        Plain scalar arithmetic (no numpy per call): the law runs in every Newton iteration
+        and Jacobian column of 24 elements per wagon.
+        """
         n0 = self.state.normal_n
         if n0 <= 0.0:
-            return 0.0, np.zeros(3), self.arm
-        # yaw of the wheelset about the track's up axis = minus the rotation about element y
-        psi = -float(phi[1])
-        # left shoe (side +1): N0 - k_c b psi s_in; right: N0 + k_c b psi s_in
-        share = self.k_c * self.half_spacing_m * psi * self.inward_sign
-        share = min(max(share, -n0), n0)
-        normal = n0 - self.side_sign * share
-        arm = self.arm + np.asarray(d, dtype=float)
-        slide = np.asarray(v, dtype=float) + np.cross(np.asarray(omega, dtype=float), self.arm)
-        slide[0] = 0.0  # tangent plane of the shoe: the normal is along x
-        speed = float(np.linalg.norm(slide))
-        friction = -self.state.mu * normal * slide / max(speed, self.v_reg)
-        return normal, friction, arm
+            return 0.0, (0.0, 0.0, 0.0), self.arm
+        normal = n0 + self.side_sign * self.state.share_n  # the beam's split, per step
+        # sliding of the wheel surface at the shoe, in the shoe's tangent plane (y, z): the
+        # normal is along x, so the x component is left out
+        ax, _, az = self.arm
+        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        sy = float(v[1]) + wz * ax - wx * az
+        sz = float(v[2]) + wx * 0.0 - wy * ax
+        speed = math.sqrt(sy * sy + sz * sz)
+        scale = -self.state.mu * normal / max(speed, self.v_reg)
+        return normal, (0.0, scale * sy, scale * sz), self.arm
+
+    def approach_m(self, d, phi) -> float:
+        """How far the tread point at this shoe has moved toward the shoe since built,
+        relative to this side's side frame (which guides the beam's end), m."""
+        along = float(d[0]) + self.side_sign * self.half_spacing_m * float(phi[1])
+        return self.inward_sign * along
 
     def element_law(self, d, phi, v, omega):
-        normal, friction, arm = self.forces(d, phi, v, omega)
+        normal, (_, fy, fz), (ax, ay, az) = self.forces(d, phi, v, omega)
         # force on the wheel: the normal pushes it outward (-s_in x) plus the friction;
         # the wheelset (marker 1) receives minus the returned spring force and torque
-        on_wheel = np.array([-self.inward_sign * normal, 0.0, 0.0]) + friction
-        moment = np.cross(self.arm, on_wheel)
-        return (-on_wheel[0], -on_wheel[1], -on_wheel[2], -moment[0], -moment[1], -moment[2])
+        fx = -self.inward_sign * normal
+        mx = ay * fz - az * fy
+        my = az * fx - ax * fz
+        mz = ax * fy - ay * fx
+        return (-fx, -fy, -fz, -mx, -my, -mz)
 
-    def power_w(self, v, omega, normal_friction) -> float:
-        slide = np.asarray(v, dtype=float) + np.cross(np.asarray(omega, dtype=float), self.arm)
-        slide[0] = 0.0
-        return float(-np.dot(normal_friction, slide))
+    def power_w(self, v, omega, friction) -> float:
+        ax, _, az = self.arm
+        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        sy = float(v[1]) + wz * ax - wx * az
+        sz = float(v[2]) - wy * ax
+        return -(friction[1] * sy + friction[2] * sz)
 
 
 def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
@@ -284,26 +309,30 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
     law_code = BLOCK_FRICTION_LAWS[brake.friction_law]
     step = model.settings.step_s
 
-    def update(t_s: float) -> None:
-        # work of the step just finished: trapezoid of the power at its two ends
-        power = 0.0
-        for law, obj in zip(laws, elements):
-            d, phi, v, omega = _kinematics(model, obj)
+    def power(kinematics) -> float:
+        total = 0.0
+        for law, (d, phi, v, omega) in zip(laws, kinematics):
             _, friction, _ = law.forces(d, phi, v, omega)
-            power += law.power_w(v, omega, friction)
+            total += law.power_w(v, omega, friction)
+        return total
+
+    def update(t_s: float) -> None:
+        kinematics = [_kinematics(model, obj) for obj in elements]
+        # work of the step just finished: trapezoid of the power at its two ends (the power
+        # at its end with its forces, before they change)
         if t_s > 0.0:
-            state.work_j += 0.5 * (state.power_w + power) * step
+            state.work_j += 0.5 * (state.power_w + power(kinematics)) * step
         fraction = signal.step(t_s, step)
-        state.normal_n = fraction * brake.block_force_max_n
-        sliding_kmh = 3.6 * abs(float(_kinematics(model, elements[0])[3][2])) * wheelset.radius_m
+        state.normal_n = fraction * signal.level * brake.block_force_max_n
+        # the beam floats along the track: only the difference of the two approaches loads
+        # one shoe more than the other, N_l,r = N0 +- k_c (a_l - a_r) / 2, within [0, 2 N0]
+        left, right = (law.approach_m(k[0], k[1]) for law, k in zip(laws, kinematics))
+        share = 0.5 * data.beam_contact_stiffness_n_per_m * (left - right)
+        state.share_n = min(max(share, -state.normal_n), state.normal_n)
+        sliding_kmh = 3.6 * abs(float(kinematics[0][3][2])) * wheelset.radius_m
         state.mu = float(block_friction(law_code, state.normal_n / 1000.0, sliding_kmh,
                                         brake.friction_constant))
-        # the power at the start of the new step, with its forces
-        state.power_w = 0.0
-        for law, obj in zip(laws, elements):
-            d, phi, v, omega = _kinematics(model, obj)
-            _, friction, _ = law.forces(d, phi, v, omega)
-            state.power_w += law.power_w(v, omega, friction)
+        state.power_w = power(kinematics)  # the start of the new step, with its forces
 
     model.add_pre_step(update)
     return BrakeShoeHandle(wheelset=wheelset, side_frames=tuple(side_frames),
