@@ -239,6 +239,9 @@ class OneDBrakeSignal:
         self.coupling = coupling
         self.vehicle = int(vehicle)
         self.fraction = coupling.brake_fraction(vehicle)
+        # block force = fraction * level * K_max; the 1-D fraction already carries the emergency
+        # level (the 1-D engine scales the command target by it), so level = 1
+        self.level = 1.0
 
     def delayed(self, extra_s: float) -> "OneDBrakeSignal":
         return self
