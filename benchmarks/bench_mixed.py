@@ -16,16 +16,14 @@ Targets (issue 12): the whole scenario under 3 minutes (target 1 minute); the mi
 most 1.3 times the 3-D window alone. The machine is shared by several engineers: timings are
 inflated by their load; the load average is printed with the result.
 
-Measured 2026-12-15 with ``--span 0.5`` (load average 7.2 on 2 cores; the full 30 s span was not
-run: at this cost it takes about an hour): 1-D pass 1.1 s, 1-D stepping to the window start
-0.8 s, 3-D build 12.0 s, mixed run (1 s settle + 0.5 s) 162.9 s = 109 s per simulated second,
-of it 4.8 s in the contact user functions and 0.6 s in the 1-D exchange (1000 exchanges, 0.6 ms
-each with the 212-vehicle step); the 3-D window alone 206.3 s for the same settle and span
-(137.5 s per simulated second): ratio 0.79, i.e. within the load's noise the coupling costs
-nothing measurable. A profile of a shorter run puts about 45 % of the wall time in the brake
-shoes' user functions (``numpy.cross`` on 3-vectors in ``trainsim3d.mbs.brake_shoe``), the
-rest in Exudyn's solve with the couplers' Python elements. Neither target is met: the 30 s
-window would take about 55 minutes on this loaded machine.
+Measured 2026-12-15 with ``--span 0.5`` after merging the branch of the 3-D couplers and brake
+shoes (load average 4.4 on 2 cores): 1-D pass 0.8 s, 1-D stepping to the window start 0.6 s,
+3-D build 5.5 s, mixed run (1 s settle + 0.5 s) 16.1 s = 10.7 s per simulated second, of it
+1.5 s in the contact user functions and 0.13 s in the 1-D exchange (1000 exchanges); the 3-D
+window alone 13.2 s for the same settle and span (8.8 s per simulated second): ratio 1.22
+(limit 1.3). Extrapolated to the scenario's 30 s span: about 5.5 minutes, above the 3-minute
+limit. (Before that merge, at load 7.2, the mixed run cost 109 s per simulated second, about
+45 % of it in the brake shoes' ``numpy.cross`` calls.)
 """
 
 from __future__ import annotations
