@@ -246,6 +246,11 @@ _ENTRIES += (
         "CLOPPER_PEARSON_1934", "The use of confidence or fiducial limits illustrated in the "
         "case of the binomial", authors=("C. J. Clopper", "E. S. Pearson"), journal="Biometrika",
         volume="26", issue="4", pages="404-413", year=1934),
+    # ---- control ------------------------------------------------------------------------------
+    Reference(
+        "FRANKLIN_2019", "Feedback Control of Dynamic Systems",
+        authors=("G. F. Franklin", "J. D. Powell", "A. Emami-Naeini"), publisher="Pearson",
+        year=2019, note="8th edition; section 4.3, PI control of a first-order plant."),
 )
 
 

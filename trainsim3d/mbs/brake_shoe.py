@@ -41,8 +41,8 @@ the trapezoidal rule (:attr:`BrakeShoeHandle.work_j`), for the work balance of a
 
 References
 ----------
-Curving performance of heavy haul trains under braking conditions, eq. 1, section 3, Fig. 6.
-Liu P., Wang K., Zhai W. et al., Vehicle System Dynamics 54(11), 2016, eqs. 4 and 12.
+CURVING_BRAKING, eq. 1, section 3, Fig. 6.
+TRAIN_TRACK_2016, eqs. 4 and 12.
 """
 
 from __future__ import annotations

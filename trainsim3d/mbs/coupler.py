@@ -46,10 +46,8 @@ car's centre line. A prescribed motion of the far end is not built yet.
 
 References
 ----------
-Curving performance of heavy haul trains under braking conditions, eqs. 3-4 (rotary stop,
-tail friction). Liu P., Wang K., Zhai W. et al., Establishment and verification of
-three-dimensional dynamic model for heavy-haul train-track coupled system, Vehicle System
-Dynamics 54(11), 1511-1537 (2016), eqs. 6-12.
+CURVING_BRAKING, eqs. 3-4 (rotary stop, tail friction).
+TRAIN_TRACK_2016, eqs. 6-12.
 """
 
 from __future__ import annotations

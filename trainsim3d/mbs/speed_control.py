@@ -29,8 +29,7 @@ schedule with the controller on.
 
 References
 ----------
-Franklin G.F., Powell J.D., Emami-Naeini A., Feedback Control of Dynamic Systems, Pearson,
-8th ed. 2019, section 4.3 (PI control of a first-order plant; second-order closed loop).
+FRANKLIN_2019, section 4.3 (PI control of a first-order plant; second-order closed loop).
 """
 
 from __future__ import annotations
