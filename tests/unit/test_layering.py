@@ -27,10 +27,15 @@ MAY_IMPORT = {
     "mbs": {"forces", "contact", "track", "params"},
     "metrics": {"units", "errors"},
     "validation": {"longitudinal", "params"},
-    "mixed": {"longitudinal", "mbs"},
+    # mixed.py and window.py are one row of the design table: mixed reads the window rule
+    "mixed": {"longitudinal", "mbs", "window"},
     "window": {"longitudinal", "mbs"},
     "run3d": {"params", "track", "mbs", "metrics"},
-    "scenario": {"params", "track", "longitudinal", "mbs", "mixed", "window", "run3d"},
+    # the mixed run's runner sits beside run3d: 1-D pass, window, mixed solve, metrics
+    "run_mixed": {"params", "track", "longitudinal", "mbs", "metrics", "mixed", "window",
+                  "run3d"},
+    "scenario": {"params", "track", "longitudinal", "mbs", "mixed", "window", "run3d",
+                 "run_mixed"},
     # batch, report, cli are one top layer ("everything above, nothing imports them"): among
     # themselves, a batch writes each run's report with report's writers
     "batch": {"scenario", "validation", "metrics", "contact", "report"},
@@ -43,7 +48,8 @@ MAY_IMPORT = {
 EVERYWHERE = {"", "errors", "units"}
 # scenario.run_scenario(output_dir=..., plots=...) writes the results folder with the report
 # writers: the one import of a module above, made inside the writing function only
-EXCEPTIONS = {("trainsim3d.scenario", "report"), ("trainsim3d.run3d", "report")}
+EXCEPTIONS = {("trainsim3d.scenario", "report"), ("trainsim3d.run3d", "report"),
+              ("trainsim3d.run_mixed", "report")}
 # packages of the table whose modules must not be imported by any other package
 TOP = {"batch", "report", "cli", "commands", "__main__"}
 

@@ -29,6 +29,8 @@ def run(args: argparse.Namespace) -> int:
     scenario, result, summary = done.scenario, done.result, done.summary
     if scenario.fidelity == "3d":
         return _print_3d(done)
+    if scenario.fidelity == "mixed":
+        return _print_mixed(done)
     print(f"{scenario.name}: {scenario.model.n_vehicles} vehicles, {summary['simulated_s']:g} s "
           f"simulated in {done.wall_s:.1f} s ({result.steps} steps of "
           f"{result.dt_s * 1e3:.2f} ms)")
@@ -60,5 +62,19 @@ def _print_3d(done) -> int:
     print(f"  largest Y/Q {worst['max_derailment_coefficient']:.3f} at v{worst['vehicle']} "
           f"ws{worst['wheelset']} {worst['side']} (max Y {worst['max_Y_kN']:.1f} kN, "
           f"max Q {worst['max_Q_kN']:.1f} kN)")
+    print(f"  results in {done.output_dir}")
+    return 0
+
+
+def _print_mixed(done) -> int:
+    m = done.summary
+    w = m["window"]
+    print(f"{done.scenario.name}: {m['vehicles_1d']} vehicles in 1-D, window {w['vehicles']} in "
+          f"3-D ({w['reason']}), {m['span_s'][0]:g}-{m['span_s'][1]:g} s, in "
+          f"{m['wall_s']:.1f} s")
+    judged = [c for c in m["criteria"] if c["pass"] is not None]
+    failed = [c["name"] for c in judged if not c["pass"]]
+    print(f"  criteria: {len(judged) - len(failed)} of {len(judged)} limits pass"
+          + (f" (failed: {', '.join(failed)})" if failed else ""))
     print(f"  results in {done.output_dir}")
     return 0
