@@ -47,11 +47,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import platform
 import shutil
 import subprocess
-import tempfile
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -67,6 +65,7 @@ from trainsim3d.longitudinal.profile import profile_from_alignment
 from trainsim3d.longitudinal.result import LongitudinalResult
 from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
+from trainsim3d.outputs import check_output_folder, partial_folder, replace_folder
 from trainsim3d.params.overrides import apply_overrides, split_overrides
 from trainsim3d.params.datapath import data_names, find_data_file
 from trainsim3d.params.schema import (Field, check_interval, check_sections, check_table,
@@ -478,47 +477,6 @@ def build_summary(scenario: Scenario, result: LongitudinalResult, worst: dict, *
     }
 
 
-def prepare_output_dir(output_dir: str | Path) -> Path:
-    """Check that *output_dir* can be written, before any simulation: create its parent and a
-    temporary sibling folder (returned) that :func:`publish_output_dir` renames into place."""
-    out = Path(output_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out}: the output folder is an existing file; give a folder")
-    parent = out.absolute().parent
-    for ancestor in (parent, *parent.parents):
-        if ancestor.exists():
-            if not ancestor.is_dir():
-                raise InputError(f"{out}: cannot make the output folder: {ancestor} is a file")
-            break
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        return Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
-    except OSError as exc:
-        raise InputError(f"{out}: cannot write the output folder there: "
-                         f"{exc.strerror or exc}") from None
-
-
-def publish_output_dir(temporary: Path, output_dir: str | Path) -> Path:
-    """Rename the complete *temporary* folder to *output_dir*, replacing a previous run."""
-    out = Path(output_dir)
-    old = None
-    if out.exists():
-        old = out.with_name(f".{out.name}.previous-{os.getpid()}")
-        if old.exists():
-            shutil.rmtree(old)
-        out.rename(old)
-    try:
-        temporary.rename(out)
-    except OSError as exc:
-        if old is not None:
-            old.rename(out)
-        raise InputError(f"{out}: cannot move the finished results into place: "
-                         f"{exc.strerror or exc}") from None
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-    return out
-
-
 def _write_results(run_dir: Path, scenario: Scenario, result: LongitudinalResult, worst: dict,
                    *, wall_s: float, plots: bool) -> tuple[dict, tuple]:
     result.write_csv(run_dir)
@@ -566,7 +524,10 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
         if output_dir is not None and Path(output_dir).is_dir():
             raise type(exc)(f"{exc}; {output_dir} still holds the previous run") from None
         raise
-    temporary = prepare_output_dir(output_dir) if output_dir is not None else None
+    temporary = None
+    if output_dir is not None:
+        check_output_folder(output_dir, option="output folder", marker="summary.json")
+        temporary = partial_folder(output_dir, option="output folder")
     try:
         started = time.perf_counter()
         result = solve(scenario.model, scenario.controls, duration_s=scenario.duration_s,
@@ -582,7 +543,7 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
                                worst=worst, wall_s=wall)
         summary, pngs = _write_results(temporary, scenario, result, worst, wall_s=wall,
                                        plots=plots)
-        out = publish_output_dir(temporary, output_dir)
+        out = replace_folder(temporary, output_dir)
     except BaseException as exc:
         if temporary is None:
             raise

@@ -209,9 +209,9 @@ def test_set_on_the_command_line(tmp_path, capsys):
 def test_unwritable_output_folders_are_refused_before_the_run(tmp_path, capsys):
     a_file = tmp_path / "file.txt"
     a_file.write_text("x")
-    for target, words in ((a_file, "is an existing file"),
+    for target, words in ((a_file, "exists and is a file"),
                           (a_file / "child", "is a file"),
-                          (Path("/proc/trainsim3d-results"), "cannot write the output folder")):
+                          (Path("/proc/trainsim3d-results"), "cannot write in")):
         err = _cli_error(capsys, ["run", str(PASSENGER), "-o", str(target), "--no-progress"])
         assert words in err and "Traceback" not in err
     assert a_file.read_text() == "x"

@@ -16,6 +16,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "trainsim3d"
 MAY_IMPORT = {
     "errors": set(),
     "units": {"errors"},
+    "outputs": {"errors"},
     "reference": {"errors", "units"},
     "references": {"errors", "units"},
     "data": {"errors", "units"},
@@ -38,8 +39,9 @@ MAY_IMPORT = {
     "cli": {"commands", "report", "batch", "scenario", "validation", "contact", "track"},
     "__main__": {"cli"},
 }
-# the top package (its __version__) may be imported by anyone
-EVERYWHERE = {"", "errors", "units"}
+# the top package (its __version__), errors, units and the output writers may be imported by
+# anyone
+EVERYWHERE = {"", "errors", "units", "outputs"}
 # scenario.run_scenario(output_dir=..., plots=...) writes the results folder with the report
 # writers: the one import of a module above, made inside the writing function only
 EXCEPTIONS = {("trainsim3d.scenario", "report")}

@@ -83,7 +83,7 @@ def _check_dt(dt_s: float | None, measured) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from trainsim3d.commands.outputs import check_output_file, write_file_atomically
+    from trainsim3d.outputs import check_output_file, write_file_atomically
     from trainsim3d.validation.package import load_measured_run
     from trainsim3d.validation.replay import replay, replay_errors
 

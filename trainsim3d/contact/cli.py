@@ -18,7 +18,7 @@ from trainsim3d.contact.geometry import (ContactGeometry, WheelsetTrack, contact
                                          equivalent_conicity)
 from trainsim3d.contact.hertz import hertz_ellipse
 from trainsim3d.errors import InputError
-from trainsim3d.params.outputs import writable_folder
+from trainsim3d.outputs import writable_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ import argparse
 import re
 
 from trainsim3d.errors import InputError
-from trainsim3d.params.outputs import writable_folder
+from trainsim3d.outputs import writable_folder
 from trainsim3d.track.irregularity import (FRA_WAVELENGTH_MAX_M, FRA_WAVELENGTH_MIN_M,
                                            fra_irregularity)
 from trainsim3d.track.routes import load_route

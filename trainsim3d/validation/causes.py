@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
@@ -41,9 +41,20 @@ from trainsim3d.units import G_MPS2
 from trainsim3d.validation.compare import max_gain_interval
 from trainsim3d.validation.reconcile import estimate_offset_km
 
-if TYPE_CHECKING:  # the registry names these fitters; it is imported above them
+if TYPE_CHECKING:  # the evaluator is above the fitters
     from trainsim3d.validation.evaluate import Evaluator
-    from trainsim3d.validation.registry import Cause
+
+
+class Cause(Protocol):
+    """What a fitter reads of its cause: the registry's entry
+    (:class:`trainsim3d.validation.registry.Cause`, which imports this module, so the fitters
+    name only the attributes they use and do not import the registry back)."""
+
+    name: str
+    parameters: tuple
+    statistic: str
+
+    def extension(self, parameters: dict): ...
 
 OFFSET_GRID_KM = (-0.2, -0.1, 0.0, 0.1, 0.2)
 ZONE_MARGIN_KM = 0.1

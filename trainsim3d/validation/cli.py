@@ -50,7 +50,7 @@ def _print_text(d) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from trainsim3d.commands.outputs import check_output_folder, write_folder_atomically
+    from trainsim3d.outputs import check_output_folder, write_folder_atomically
     from trainsim3d.validation.diagnose import check_candidates, diagnose
     from trainsim3d.validation.package import load_measured_run
 

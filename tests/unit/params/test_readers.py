@@ -9,7 +9,7 @@ import pytest
 
 from trainsim3d.errors import InputError
 from trainsim3d.params.csvfile import cell_float, cell_int, read_csv_table
-from trainsim3d.params.outputs import writable_file, writable_folder
+from trainsim3d.outputs import writable_file, writable_folder
 from trainsim3d.params.schema import Field, check_interval, check_sections, check_table
 from trainsim3d.params.textfile import read_text
 
