@@ -221,14 +221,11 @@ def _start_speed_mps(value_mps: float, where: str) -> float:
     return value_mps
 
 
-def _consist(raw: dict, path: Path, where: str, vehicle_overrides: dict) -> list:
-    """The vehicles front to rear; vehicle-file overrides go to the files the consist uses."""
-    consist_raw = raw["consist"]
-    if not isinstance(consist_raw, list) or not consist_raw:
-        raise InputError(f"{where}: [[consist]] must list the vehicles front to rear")
-    entries = [check_table(entry, CONSIST, where=f"{where} [[consist]] #{i}")
-               for i, entry in enumerate(consist_raw, start=1)]
-    names = [c["vehicle"] for c in entries]
+def vehicle_overrides_by_name(names: list[str], vehicle_overrides: Mapping[str, object], *,
+                              where: str) -> dict[str, dict]:
+    """``{consist vehicle name: {file key: value}}`` of the ``vehicles.NAME.KEY`` overrides
+    (given without ``vehicles.``); NAME is a consist name or its file stem. A NAME the consist
+    does not use, or no key after it, is refused naming the override."""
     by_vehicle: dict[str, dict] = {}
     for key, value in vehicle_overrides.items():
         name, _, rest = key.partition(".")
@@ -244,6 +241,18 @@ def _consist(raw: dict, path: Path, where: str, vehicle_overrides: dict) -> list
                              f"file, e.g. vehicles.{name}.vehicle.mass_kg")
         for match in matches:
             by_vehicle.setdefault(match, {})[rest] = value
+    return by_vehicle
+
+
+def _consist(raw: dict, path: Path, where: str, vehicle_overrides: dict) -> list:
+    """The vehicles front to rear; vehicle-file overrides go to the files the consist uses."""
+    consist_raw = raw["consist"]
+    if not isinstance(consist_raw, list) or not consist_raw:
+        raise InputError(f"{where}: [[consist]] must list the vehicles front to rear")
+    entries = [check_table(entry, CONSIST, where=f"{where} [[consist]] #{i}")
+               for i, entry in enumerate(consist_raw, start=1)]
+    by_vehicle = vehicle_overrides_by_name([c["vehicle"] for c in entries], vehicle_overrides,
+                                           where=where)
     vehicles = []
     cache: dict[str, object] = {}
     for i, c in enumerate(entries, start=1):
