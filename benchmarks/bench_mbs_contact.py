@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from trainsim3d.contact import ContactGeometry, WheelsetTrack
-from trainsim3d.contact.fast import _table_for
+from trainsim3d.contact.fast import kalker_table
 from trainsim3d.mbs.contact_table import build_wheel_rail_table
 from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.system import MbsModel, SolverSettings
@@ -167,7 +167,7 @@ def generic_ode2_row(table, *, n=N_WHEELSETS, duration_s=1.0, offset_m=0.0, step
         sets.append(ws)
     refs = np.array([model.reference_coordinates(ws.body) for ws in sets])
     settings = WheelRailSettings()
-    ktab = _table_for(table.poisson)
+    ktab = kalker_table(table.poisson)
     left = _kernel_args("left", table, settings, _NoIrregularity(), ktab)
     right = _kernel_args("right", table, settings, _NoIrregularity(), ktab)
     irr = np.zeros((n, 2, 5))

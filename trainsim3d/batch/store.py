@@ -30,6 +30,8 @@ import shutil
 import uuid
 from pathlib import Path
 
+from trainsim3d.outputs import write_file_atomically
+
 MANIFEST = "manifest.json"
 TMP_PREFIX = ".tmp-"
 TRASH_PREFIX = ".trash-"
@@ -204,10 +206,8 @@ def rebuild_index(outdir: Path) -> Path:
         columns += [k for k in row if k not in columns]
     table = pa.table({c: _column([row.get(c) for row in rows]) for c in columns})
     path = Path(outdir) / "index.parquet"
-    tmp = path.with_name(f".index-{uuid.uuid4().hex[:8]}.parquet")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
-    return path
+    return write_file_atomically(path, lambda tmp: pq.write_table(table, tmp),
+                                 option="batch index")
 
 
 def read_index(outdir: Path) -> list[dict]:

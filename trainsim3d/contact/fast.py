@@ -4,6 +4,10 @@ The same formulas as the reference implementations in :mod:`trainsim3d.contact.c
 as scalar loops over contacts and compiled with numba; ``tests/unit/contact/test_fast.py``
 checks them against the reference on a grid of inputs. Use :func:`creep_forces_fast` with the
 same keywords as :func:`trainsim3d.contact.creep.creep_forces`.
+
+Compiled callers (a numba kernel of the multibody contact element) call :func:`creep_kernel`
+directly, with the law's number from :func:`law_code` and the Kalker table from
+:func:`kalker_table`; :func:`creep_forces_fast` is the checked Python entry to the same kernel.
 """
 
 from __future__ import annotations
@@ -16,9 +20,17 @@ import numpy as np
 from trainsim3d.contact.creep import (KALKER_TABLE, _nu_weights, check_contact_inputs)
 from trainsim3d.errors import InputError, unknown_name_error
 
-_LAW_CODES = {"kalker_linear": 0, "shen_hedrick_elkins": 1, "falling_friction": 2, "polach": 3,
-              "fastsim": 4}
-FAST_LAWS = tuple(_LAW_CODES)
+# the number of each law inside the compiled kernel (its ``code`` argument)
+LAW_CODES = {"kalker_linear": 0, "shen_hedrick_elkins": 1, "falling_friction": 2, "polach": 3,
+             "fastsim": 4}
+FAST_LAWS = tuple(LAW_CODES)
+
+
+def law_code(law: str) -> int:
+    """The kernel's number of creep law *law* (one of :data:`FAST_LAWS`)."""
+    if law not in LAW_CODES:
+        raise unknown_name_error("fast creep law", law, LAW_CODES, where="compiled creep forces")
+    return LAW_CODES[law]
 
 
 @numba.njit(cache=True)
@@ -152,8 +164,29 @@ def _fastsim(n, xi, eta, phi, a, b, mu0, shear, c11, c22, c23, speed, kin_ratio,
 
 
 @numba.njit(cache=True)
-def _batch(code, n, xi, eta, phi, a, b, mu, speed, shear, nu, table, k_a, k_s, kin_ratio, decay,
-           elliptic, n_x, n_y, out):
+def creep_kernel(code, n, xi, eta, phi, a, b, mu, speed, shear, nu, table, k_a, k_s, kin_ratio,
+                 decay, elliptic, n_x, n_y, out):
+    """Creep forces of ``n.size`` contacts into ``out`` (shape ``(3, n)``: F_x, F_y in N, M_z
+    in N m); compiled, callable from other numba kernels. Nothing is checked here.
+
+    ``code`` is :func:`law_code` of the law; per contact: normal force ``n`` (N; ``<= 0`` gives
+    zero forces), creepages ``xi``, ``eta`` (-), spin ``phi`` (1/m), semi-axes ``a``, ``b`` (m),
+    friction ``mu``, rolling speed ``speed`` (m/s); shared: shear modulus ``shear`` (Pa),
+    Poisson's ratio ``nu``, ``table`` = :func:`kalker_table` (``nu``), Polach's ``k_a``,
+    ``k_s``, the falling-friction ``kin_ratio`` (mu_inf/mu_0) and ``decay`` (s/m), FASTSIM's
+    ``elliptic`` bound and grid ``n_x`` x ``n_y``. The laws are those of
+    :func:`trainsim3d.contact.creep.creep_forces` (Kalker linear with the coefficients
+    C11, C22, C23 of a/b, Shen-Hedrick-Elkins saturation, falling friction
+    mu = mu_0 ((1 - A) exp(-B w) + A), Polach, FASTSIM).
+
+    References
+    ----------
+    KALKER_1990
+    SHEN_HEDRICK_ELKINS_1983
+    KALKER_1982
+    POLACH_1999
+    POLACH_2005
+    """
     for k in range(n.size):
         if n[k] <= 0.0:
             out[0, k] = 0.0
@@ -183,7 +216,9 @@ def _batch(code, n, xi, eta, phi, a, b, mu, speed, shear, nu, table, k_a, k_s, k
 _TABLE_CACHE: dict[float, np.ndarray] = {}
 
 
-def _table_for(poisson: float) -> np.ndarray:
+def kalker_table(poisson: float) -> np.ndarray:
+    """Kalker's coefficients C11, C22, C23 against a/b at Poisson's ratio *poisson* (the
+    reference table interpolated in nu once and cached), as :func:`creep_kernel` reads it."""
     table = _TABLE_CACHE.get(poisson)
     if table is None:
         table = np.ascontiguousarray(KALKER_TABLE @ _nu_weights(poisson))
@@ -205,9 +240,7 @@ def creep_forces_fast(law: str, *, normal_force_n, creepage_x, creepage_y, spin_
     ``kinetic_ratio``/``decay_s_per_m`` follow the reference laws (``falling_friction``:
     0.4 / 0.6 s/m; the others: Coulomb).
     """
-    if law not in _LAW_CODES:
-        raise unknown_name_error("fast creep law", law, _LAW_CODES, where="compiled creep forces")
-    code = _LAW_CODES[law]
+    code = law_code(law)
     if kinetic_ratio is None:
         kinetic_ratio = 0.4 if law == "falling_friction" else 1.0
     if decay_s_per_m is None:
@@ -240,7 +273,8 @@ def creep_forces_fast(law: str, *, normal_force_n, creepage_x, creepage_y, spin_
     speed = vec(speed_mps if speed_mps is not None else 0.0)
     if out is None:
         out = np.empty((3, size))
-    _batch(code, n, xi, eta, phi, a, b, mu, speed, float(shear_modulus_pa), float(poisson),
-           _table_for(float(poisson)), float(k_a), float(k_s), float(kinetic_ratio),
-           float(decay_s_per_m), bound == "elliptic", int(n_x), int(n_y), out)
+    creep_kernel(code, n, xi, eta, phi, a, b, mu, speed, float(shear_modulus_pa),
+                 float(poisson), kalker_table(float(poisson)), float(k_a), float(k_s),
+                 float(kinetic_ratio), float(decay_s_per_m), bound == "elliptic", int(n_x),
+                 int(n_y), out)
     return out[0], out[1], out[2]

@@ -95,7 +95,7 @@ import numba
 import numpy as np
 
 from trainsim3d.contact import FAST_LAWS
-from trainsim3d.contact.fast import _LAW_CODES, _batch, _table_for  # the compiled creep path
+from trainsim3d.contact.fast import creep_kernel, kalker_table, law_code  # compiled creep path
 from trainsim3d.errors import InputError, unknown_name_error
 from trainsim3d.mbs.contact_table import N_COLUMNS, WheelRailTable
 from trainsim3d.mbs.system import MbsModel
@@ -217,7 +217,7 @@ class WheelRailSettings:
         return np.array([self.min_rolling_speed_mps, fr.top, fr.gauge_face,
                          self.normal_damping_s_per_m, table.shear_modulus_pa, table.poisson,
                          self.polach_k_a, self.polach_k_s, kin, decay, float(self.fastsim_grid),
-                         float(_LAW_CODES[law])])
+                         float(law_code(law))])
 
 
 N_DIAG = 16
@@ -334,8 +334,9 @@ def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_s
         geo[k, 8] = angle
     n_grid = int(par[10])
     creep = work[8:11]
-    _batch(int(par[11]), n_arr, xi_arr, eta_arr, phi_arr, a_arr, b_arr, mu_arr, sp_arr, par[4],
-           par[5], ktab, par[6], par[7], par[8], par[9], True, n_grid, n_grid, creep)
+    creep_kernel(int(par[11]), n_arr, xi_arr, eta_arr, phi_arr, a_arr, b_arr, mu_arr, sp_arr,
+                 par[4], par[5], ktab, par[6], par[7], par[8], par[9], True, n_grid, n_grid,
+                 creep)
     f_t = 0.0
     f_l = 0.0
     f_u = 0.0
@@ -501,7 +502,7 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
     settings = settings or WheelRailSettings()
     seat = rails.attach(wheelset)
     wheel_marker = model.body_marker(wheelset.body, (0.0, 0.0, 0.0), JOINT_ROTATION)
-    ktab = _table_for(float(table.poisson))
+    ktab = kalker_table(float(table.poisson))
     args = {side: _kernel_args(side, table, settings, seat, ktab) for side in ("left", "right")}
     states = {side: _state_function(args[side]) for side in ("left", "right")}
     shared = settings.shared_connector and seat.rail_marker("left") == seat.rail_marker("right")

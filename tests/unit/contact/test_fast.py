@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from trainsim3d.contact.creep import creep_forces
-from trainsim3d.contact.fast import FAST_LAWS, creep_forces_fast
+from trainsim3d.contact.fast import (FAST_LAWS, creep_forces_fast, creep_kernel, kalker_table,
+                                     law_code)
 from trainsim3d.errors import InputError
 
 
@@ -52,3 +53,39 @@ def test_fast_checks_inputs():
         creep_forces_fast("polach", **dict(kw, friction=0.0))
     with pytest.raises(InputError, match="unknown fast creep law"):
         creep_forces_fast("kalker", **kw)
+
+
+@pytest.mark.parametrize("law", FAST_LAWS)
+def test_public_kernel_equals_reference_and_checked_entry(law):
+    # the compiled entry point that numba kernels call (law_code, kalker_table, creep_kernel),
+    # fed by hand: against the plain reference laws (1e-9 of mu N: the same formulas in the
+    # same order, so rounding only) and against creep_forces_fast, which must pass the same
+    # arguments through (exact equality)
+    kw = _grid()
+    size = kw["normal_force_n"].size
+    k_a, k_s, kin, decay = (0.6, 0.3, 0.4, 0.6) if law == "polach" else (1.0, 1.0, None, None)
+    if law == "falling_friction":
+        kin, decay = 0.4, 0.6
+    extra = {"k_a": k_a, "k_s": k_s}
+    if kin is not None:
+        extra.update(kinetic_ratio=kin, decay_s_per_m=decay)
+    grid = 10 if law == "fastsim" else 40
+    if law == "fastsim":
+        extra.update(n_x=grid, n_y=grid)
+    out = np.empty((3, size))
+    full = [np.asarray(kw[k], dtype=float) * np.ones(size) for k in
+            ("creepage_x", "creepage_y", "spin_per_m", "a_m", "b_m", "friction", "speed_mps")]
+    creep_kernel(law_code(law), kw["normal_force_n"], *full, 82e9, 0.28, kalker_table(0.28),
+                 k_a, k_s, 1.0 if kin is None else kin, 0.0 if decay is None else decay, True,
+                 grid, grid, out)
+    ref = creep_forces(law, **kw, **extra)
+    fast = creep_forces_fast(law, **kw, **extra)
+    for i in range(3):
+        assert np.max(np.abs(out[i] - ref[i])) <= 1e-9 * 0.35 * kw["normal_force_n"].max()
+        assert np.array_equal(out[i], fast[i])
+
+
+def test_law_code_names_the_laws():
+    assert sorted(law_code(law) for law in FAST_LAWS) == list(range(len(FAST_LAWS)))
+    with pytest.raises(InputError, match="unknown fast creep law 'kalker'"):
+        law_code("kalker")
