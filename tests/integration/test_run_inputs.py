@@ -215,6 +215,13 @@ def test_unwritable_output_folders_are_refused_before_the_run(tmp_path, capsys):
         err = _cli_error(capsys, ["run", str(PASSENGER), "-o", str(target), "--no-progress"])
         assert words in err and "Traceback" not in err
     assert a_file.read_text() == "x"
+    # a folder of other files (no summary.json: not a previous run's) is never replaced
+    other = tmp_path / "photos"
+    other.mkdir()
+    (other / "keep.jpg").write_text("y")
+    err = _cli_error(capsys, ["run", str(PASSENGER), "-o", str(other), "--no-progress"])
+    assert "holds other files" in err and "Traceback" not in err
+    assert sorted(os.listdir(other)) == ["keep.jpg"]
 
 
 def test_failed_rerun_keeps_the_previous_folder_and_says_so(tmp_path, capsys):
