@@ -177,15 +177,15 @@ def creep_kernel(code, n, xi, eta, phi, a, b, mu, speed, shear, nu, table, k_a, 
     ``elliptic`` bound and grid ``n_x`` x ``n_y``. The laws are those of
     :func:`trainsim3d.contact.creep.creep_forces` (Kalker linear with the coefficients
     C11, C22, C23 of a/b, Shen-Hedrick-Elkins saturation, falling friction
-    mu = mu_0 ((1 - A) exp(-B w) + A), Polach, FASTSIM).
+    mu = mu_0 ((1 - A) exp(-B w) + A), Polach, FASTSIM), cited in that order.
 
     References
     ----------
     KALKER_1990
     SHEN_HEDRICK_ELKINS_1983
-    KALKER_1982
-    POLACH_1999
     POLACH_2005
+    POLACH_1999
+    KALKER_1982
     """
     for k in range(n.size):
         if n[k] <= 0.0:
