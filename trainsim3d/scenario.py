@@ -16,7 +16,8 @@ Layout of a scenario file::
                  trainsim3d.track.load_route),
                  start_km or start_m (lead vehicle's centre), start_speed_kmh, duration_s,
                  output_interval_s, grade_sampling ("length_average" | "centre"), dt_s,
-                 fidelity ("1d"; "3d" and "mixed" are later stages)
+                 fidelity ("1d"; "3d": every vehicle as a 3-D multibody model, run by
+                 trainsim3d.run3d; "mixed" is a later stage)
     [brakes]     system ("ecp" | "pneumatic"), service_propagation_mps,
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
@@ -29,6 +30,7 @@ Layout of a scenario file::
                  at the same time or kilometre point may not set the same item differently
     [[faults]]   vehicle (1-based), from_s/to_s and/or from_km/to_km: a locomotive that gives
                  no traction or dynamic brake in that interval
+    [track3d]    settings of 3-D runs (trainsim3d.params.track3d), read when fidelity = "3d"
     [window]     kept for the 3-D stages (read there)
 
 Names and relative paths are found along the search path of trainsim3d.params.datapath: the
@@ -70,15 +72,16 @@ from trainsim3d.params.overrides import apply_overrides, split_overrides
 from trainsim3d.params.datapath import data_names, find_data_file
 from trainsim3d.params.schema import (Field, check_interval, check_sections, check_table,
                                       read_toml)
+from trainsim3d.params.track3d import Track3dSettings, resolve_track3d_paths, track3d_from_table
 from trainsim3d.params.vehicles import find_vehicle_file, load_vehicle
 from trainsim3d.track import load_route
 
-TABLE_SECTIONS = ("meta", "scenario", "brakes", "window", "output")
+TABLE_SECTIONS = ("meta", "scenario", "brakes", "window", "output", "track3d")
 ARRAY_SECTIONS = ("consist", "driving", "faults")
 SECTIONS = TABLE_SECTIONS + ARRAY_SECTIONS
 OVERRIDE_FILES = ("vehicles", "route")
 FIDELITIES = ("1d", "3d", "mixed")
-BUILT_FIDELITIES = ("1d",)
+BUILT_FIDELITIES = ("1d", "3d")
 MAX_START_SPEED_KMH = 400.0
 META = (Field("name", "str"), Field("source", "str", required=False, default=""),
         Field("description", "str", required=False, default=""))
@@ -151,15 +154,18 @@ class Scenario:
     raw: dict
     fidelity: str = "1d"
     overrides: dict = field(default_factory=dict)
+    track3d: Track3dSettings | None = None
 
 
 @dataclass(frozen=True)
 class ScenarioRun:
     """A finished run: the scenario, the 1-D result, the summary (as written to
-    ``summary.json``) and the results folder (``None`` when nothing was written)."""
+    ``summary.json``) and the results folder (``None`` when nothing was written). For a
+    ``fidelity = "3d"`` run, ``result`` is a :class:`trainsim3d.run3d.Run3dResult` (its
+    ``histories``), ``summary`` the ``metrics.json`` content and ``worst`` empty."""
 
     scenario: Scenario
-    result: LongitudinalResult
+    result: LongitudinalResult | object
     summary: dict
     worst: dict
     output_dir: Path | None = None
@@ -393,6 +399,14 @@ def load_scenario(path_or_name: str | Path, *,
     if sc["fidelity"] not in BUILT_FIDELITIES:
         raise InputError(f"{where} [scenario] fidelity: '{sc['fidelity']}' is not built yet "
                          f"(needs the multibody stage); available: {', '.join(BUILT_FIDELITIES)}")
+    track3d = None
+    if sc["fidelity"] == "3d":
+        track3d = resolve_track3d_paths(
+            track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]"),
+            resolver=lambda value: str(resolve_path(value, path)))
+    elif "track3d" in raw:
+        raise InputError(f"{where}: [track3d] is read only by 3-D runs; set [scenario] "
+                         "fidelity = '3d' or remove the section")
     if (sc["start_km"] is None) == (sc["start_m"] is None):
         raise InputError(f"{where} [scenario]: give exactly one of start_km or start_m")
     start_m = sc["start_m"] if sc["start_m"] is not None else sc["start_km"]
@@ -427,7 +441,7 @@ def load_scenario(path_or_name: str | Path, *,
                     duration_s=sc["duration_s"], output_interval_s=sc["output_interval_s"],
                     dt_s=sc["dt_s"], route_path=route_path, route=route,
                     window=dict(raw.get("window", {})), raw=raw, fidelity=sc["fidelity"],
-                    overrides=dict(overrides or {}))
+                    overrides=dict(overrides or {}), track3d=track3d)
 
 
 # ---- running and the results folder ------------------------------------------------------
@@ -533,6 +547,12 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
         if output_dir is not None and Path(output_dir).is_dir():
             raise type(exc)(f"{exc}; {output_dir} still holds the previous run") from None
         raise
+    if scenario.fidelity == "3d":
+        from trainsim3d.run3d import run_3d
+
+        done = run_3d(scenario, output_dir=output_dir, progress=progress, plots=plots)
+        return ScenarioRun(scenario=scenario, result=done, summary=done.metrics, worst={},
+                           output_dir=done.output_dir, wall_s=done.metrics["wall_s"])
     temporary = None
     if output_dir is not None:
         check_output_folder(output_dir, option="output folder", marker="summary.json")

@@ -30,7 +30,8 @@ MAY_IMPORT = {
     "validation": {"longitudinal", "params"},
     "mixed": {"longitudinal", "mbs"},
     "window": {"longitudinal", "mbs"},
-    "scenario": {"params", "track", "longitudinal", "mbs", "mixed", "window"},
+    "run3d": {"params", "track", "mbs", "metrics"},
+    "scenario": {"params", "track", "longitudinal", "mbs", "mixed", "window", "run3d"},
     # batch, report, cli are one top layer ("everything above, nothing imports them"): among
     # themselves, a batch writes each run's report with report's writers
     "batch": {"scenario", "validation", "metrics", "contact", "report"},
@@ -44,7 +45,7 @@ MAY_IMPORT = {
 EVERYWHERE = {"", "errors", "units", "outputs"}
 # scenario.run_scenario(output_dir=..., plots=...) writes the results folder with the report
 # writers: the one import of a module above, made inside the writing function only
-EXCEPTIONS = {("trainsim3d.scenario", "report")}
+EXCEPTIONS = {("trainsim3d.scenario", "report"), ("trainsim3d.run3d", "report")}
 # packages of the table whose modules must not be imported by any other package
 TOP = {"batch", "report", "cli", "commands", "__main__"}
 

@@ -27,6 +27,8 @@ def run(args: argparse.Namespace) -> int:
     done = run_scenario(args.scenario, overrides=overrides, output_dir=args.output_dir,
                         progress=not args.no_progress, plots=not args.no_plots)
     scenario, result, summary = done.scenario, done.result, done.summary
+    if scenario.fidelity == "3d":
+        return _print_3d(done)
     print(f"{scenario.name}: {scenario.model.n_vehicles} vehicles, {summary['simulated_s']:g} s "
           f"simulated in {done.wall_s:.1f} s ({result.steps} steps of "
           f"{result.dt_s * 1e3:.2f} ms)")
@@ -45,4 +47,18 @@ def run(args: argparse.Namespace) -> int:
     else:
         print("  a single vehicle: no coupler forces")
     print(f"  results in {done.output_dir} (report: report.html)")
+    return 0
+
+
+def _print_3d(done) -> int:
+    m = done.summary
+    print(f"{done.scenario.name}: {m['vehicles']} vehicle(s) in 3-D ({m['bodies']} bodies, "
+          f"{m['contacts']} contacts), {m['duration_s']:g} s simulated after a "
+          f"{m['settle_s']:g} s settle in {m['wall_s']:.1f} s")
+    outer = [w for w in m["wheels"] if w["outer"]] or m["wheels"]
+    worst = max(outer, key=lambda w: w["max_derailment_coefficient"])
+    print(f"  largest Y/Q {worst['max_derailment_coefficient']:.3f} at v{worst['vehicle']} "
+          f"ws{worst['wheelset']} {worst['side']} (max Y {worst['max_Y_kN']:.1f} kN, "
+          f"max Q {worst['max_Q_kN']:.1f} kN)")
+    print(f"  results in {done.output_dir}")
     return 0

@@ -229,7 +229,7 @@ class Rails:
                                                        JOINT_ROTATION)
                 bodies.extend([contact_body, *more])
                 nodes[side] = contact_body._node
-        irr = {side: np.zeros(5) for side in SIDES}
+        irr = {side: np.zeros(6) for side in SIDES}
         if not isinstance(self.support, RigidTrack):
             for side in SIDES:
                 irr[side][4] = float(speed @ rot[:, 0])
@@ -355,6 +355,13 @@ class Rails:
         p = self._positions()
         rel = np.einsum("kji,kj->ki", self._frames, p - self._origin)
         lateral = rel[:, 1]
+        if self.irregularity is not None:
+            # the contact table is relative to the rails: take off their mean lateral offset
+            # (last step's values, 1 cm behind), else a wheelset following an alignment
+            # irregularity of 15 mm counted as derailed at 20 mm off the ideal centre line
+            lateral = lateral - np.array([0.5 * (seat.irregularity("left")[0]
+                                                 + seat.irregularity("right")[0])
+                                          for seat in self._seats])
         out = (lateral < self._limits[:, 0]) | (lateral > self._limits[:, 1])
         if out.any():
             k = int(np.flatnonzero(out)[0])
@@ -374,7 +381,17 @@ class Rails:
             mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
-        if not isinstance(self.support, RigidTrack):
+        if isinstance(self.support, RigidTrack):
+            # the ground anchor does not turn with the track: the contact element subtracts
+            # the track frame's yaw rate V kappa (about u) from the wheelset's angular velocity
+            qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
+            kappa = np.atleast_1d(self.alignment.curvature(self._s))
+            for k, seat in enumerate(self._seats):
+                idx = mbs.GetNodeODE2Index(self._nodes[k])
+                rate = float(qt[idx:idx + 3] @ self._frames[k][:, 0]) * float(kappa[k])
+                for side in SIDES:
+                    seat.irregularity(side)[5] = rate
+        else:
             qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
             for k, seat in enumerate(self._seats):
                 for side, node in seat._contact_nodes.items():
@@ -429,3 +446,8 @@ class Rails:
         """Current route position of a wheelset's anchor (m)."""
         slot = next(k for k, w in enumerate(self._wheelsets) if w is wheelset)
         return float(self._s[slot])
+
+    def track_frame(self, wheelset) -> np.ndarray:
+        """Current track frame at a wheelset's anchor: columns tangent, lateral, up (global)."""
+        slot = next(k for k, w in enumerate(self._wheelsets) if w is wheelset)
+        return self._frames[slot].copy()
