@@ -6,7 +6,7 @@ The rule of the heavy-haul train-track coupled model of VSD 2016 (section 5.3) f
    neighbours (three 3-D wagons around the coupler) are enough; fewer (N = 1) changes the focus
    wagon's responses strongly, more (N = 5, 7) changes them little (their section 5.2);
 2. the maximum at locomotives: the whole group of coupled locomotives plus the two adjacent
-   wagons (one on each side of the group, where the train has them).
+   wagons (one on each side of the group, or both on its one side at the train's end).
 
 For a coupler k (joining vehicles k and k+1), the focus wagon is the one of the two whose other
 coupler carries the larger peak force (the window then covers both heavily loaded couplers),
@@ -155,7 +155,12 @@ def select_window(rule: WindowRule, *, vehicle_kinds: Sequence[str],
         if vehicle_kinds[front - 1] == "locomotive" or vehicle_kinds[rear - 1] == "locomotive":
             loco = front if vehicle_kinds[front - 1] == "locomotive" else rear
             first, last = _locomotive_group(vehicle_kinds, loco)
-            vehicles = tuple(range(max(1, first - 1), min(n, last + 1) + 1))
+            # two adjacent wagons: one on each side, or both on the one side the group has
+            before = 1 if first > 1 else 0
+            after = 2 - before if last < n else 0
+            if last == n:
+                before = min(2, first - 1)
+            vehicles = tuple(range(first - before, min(n, last + after) + 1))
             focus_vehicle = loco
             reason = (f"{why}; it is at locomotives, so the locomotive group {first}-{last} and "
                       "its adjacent wagons go 3-D")

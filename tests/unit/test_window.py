@@ -35,6 +35,11 @@ def test_locomotive_group_plus_adjacent_wagons():
     w = select_window(WindowRule(), **_train(kinds, peaks))
     assert w.vehicles == (5, 6, 7, 8)
     assert "locomotive group 6-7" in w.reason
+    # a head-end locomotive: its two adjacent wagons are both behind it
+    head = select_window(WindowRule(), **_train([LOCO] + [WAGON] * 5, [9e5, 1e5, 1e5, 1e5, 1e5]))
+    assert head.vehicles == (1, 2, 3)
+    tail = select_window(WindowRule(), **_train([WAGON] * 5 + [LOCO], [1e5, 1e5, 1e5, 1e5, 9e5]))
+    assert tail.vehicles == (4, 5, 6)
 
 
 def test_named_vehicles_counts_clipping_and_bad_rules():
