@@ -17,7 +17,8 @@ Layout of a scenario file::
                  start_km or start_m (lead vehicle's centre), start_speed_kmh, duration_s,
                  output_interval_s, grade_sampling ("length_average" | "centre"), dt_s,
                  fidelity ("1d"; "3d": every vehicle as a 3-D multibody model, run by
-                 trainsim3d.run3d; "mixed" is a later stage)
+                 trainsim3d.run3d; "mixed": the 1-D pass, then the whole train again with a
+                 3-D window, run by trainsim3d.run_mixed, the default when [window] is given)
     [brakes]     system ("ecp" | "pneumatic"), service_propagation_mps,
                  emergency_propagation_mps, full_service_reduction_kpa, initiation
                  ("front" | "locomotives": radio DP venting), remote_delay_s
@@ -30,8 +31,9 @@ Layout of a scenario file::
                  at the same time or kilometre point may not set the same item differently
     [[faults]]   vehicle (1-based), from_s/to_s and/or from_km/to_km: a locomotive that gives
                  no traction or dynamic brake in that interval
-    [track3d]    settings of 3-D runs (trainsim3d.params.track3d), read when fidelity = "3d"
-    [window]     kept for the 3-D stages (read there)
+    [track3d]    settings of 3-D and mixed runs (trainsim3d.params.track3d)
+    [window]     the 3-D window of a mixed run (trainsim3d.mixed.WINDOW_FIELDS; an empty
+                 table: the default rule and span)
 
 Names and relative paths are found along the search path of trainsim3d.params.datapath: the
 scenario's own folder, then the folders of $TRAINSIM3D_PATH, then the shipped data. The run
@@ -81,7 +83,7 @@ ARRAY_SECTIONS = ("consist", "driving", "faults")
 SECTIONS = TABLE_SECTIONS + ARRAY_SECTIONS
 OVERRIDE_FILES = ("vehicles", "route")
 FIDELITIES = ("1d", "3d", "mixed")
-BUILT_FIDELITIES = ("1d", "3d")
+BUILT_FIDELITIES = ("1d", "3d", "mixed")
 MAX_START_SPEED_KMH = 400.0
 META = (Field("name", "str"), Field("source", "str", required=False, default=""),
         Field("description", "str", required=False, default=""))
@@ -97,7 +99,7 @@ SCENARIO = (
     Field("grade_sampling", "str", required=False, default="length_average",
           choices=("length_average", "centre")),
     Field("dt_s", required=False, default=None, min=1e-5, max=0.05, dimension="time", unit="s"),
-    Field("fidelity", "str", required=False, default="1d", choices=FIDELITIES),
+    Field("fidelity", "str", required=False, default=None, choices=FIDELITIES),
 )
 BRAKES = (
     Field("system", "str", choices=("ecp", "pneumatic")),
@@ -162,7 +164,8 @@ class ScenarioRun:
     """A finished run: the scenario, the 1-D result, the summary (as written to
     ``summary.json``) and the results folder (``None`` when nothing was written). For a
     ``fidelity = "3d"`` run, ``result`` is a :class:`trainsim3d.run3d.Run3dResult` (its
-    ``histories``), ``summary`` the ``metrics.json`` content and ``worst`` empty."""
+    ``histories``), for a ``"mixed"`` run a :class:`trainsim3d.run_mixed.MixedRun`; then
+    ``summary`` is the ``metrics.json`` content and ``worst`` empty."""
 
     scenario: Scenario
     result: LongitudinalResult | object
@@ -396,17 +399,22 @@ def load_scenario(path_or_name: str | Path, *,
                    required=("meta", "scenario", "consist"))
     meta = check_table(raw["meta"], META, where=f"{where} [meta]")
     sc = check_table(raw["scenario"], SCENARIO, where=f"{where} [scenario]")
+    if sc["fidelity"] is None:
+        sc["fidelity"] = "mixed" if "window" in raw else "1d"
     if sc["fidelity"] not in BUILT_FIDELITIES:
         raise InputError(f"{where} [scenario] fidelity: '{sc['fidelity']}' is not built yet "
                          f"(needs the multibody stage); available: {', '.join(BUILT_FIDELITIES)}")
     track3d = None
-    if sc["fidelity"] == "3d":
+    if sc["fidelity"] in ("3d", "mixed"):
         track3d = resolve_track3d_paths(
             track3d_from_table(raw.get("track3d"), where=f"{where} [track3d]"),
             resolver=lambda value: str(resolve_path(value, path)))
     elif "track3d" in raw:
-        raise InputError(f"{where}: [track3d] is read only by 3-D runs; set [scenario] "
-                         "fidelity = '3d' or remove the section")
+        raise InputError(f"{where}: [track3d] is read only by 3-D and mixed runs; set "
+                         "[scenario] fidelity = '3d' or 'mixed', or remove the section")
+    if "window" in raw and sc["fidelity"] != "mixed":
+        raise InputError(f"{where}: [window] is read only by mixed runs; set [scenario] "
+                         "fidelity = 'mixed' (the default with a [window]) or remove the section")
     if (sc["start_km"] is None) == (sc["start_m"] is None):
         raise InputError(f"{where} [scenario]: give exactly one of start_km or start_m")
     start_m = sc["start_m"] if sc["start_m"] is not None else sc["start_km"]
@@ -551,6 +559,13 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
         from trainsim3d.run3d import run_3d
 
         done = run_3d(scenario, output_dir=output_dir, progress=progress, plots=plots)
+        return ScenarioRun(scenario=scenario, result=done, summary=done.metrics, worst={},
+                           output_dir=done.output_dir, wall_s=done.metrics["wall_s"])
+    if scenario.fidelity == "mixed":
+        from trainsim3d.run_mixed import run_mixed_scenario
+
+        done = run_mixed_scenario(scenario, output_dir=output_dir, progress=progress,
+                                  plots=plots)
         return ScenarioRun(scenario=scenario, result=done, summary=done.metrics, worst={},
                            output_dir=done.output_dir, wall_s=done.metrics["wall_s"])
     temporary = None
