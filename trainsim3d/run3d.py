@@ -223,7 +223,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
     curvature = scenario.route.curvature(np.clip(distance, scenario.route.start_m,
                                                  scenario.route.end_m))
     side = outer_side(curvature)
-    import exudyn
+    from trainsim3d.mbs.system import EXUDYN_VERSION
 
     metrics = {
         "scenario": scenario.name, "scenario_file": str(scenario.path),
@@ -245,7 +245,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
         "wall_per_simulated_s": (wall - (built - started))
         / (scenario.duration_s + settings.settle_s),
         "code_version": {"trainsim3d": __version__, "git": _git_revision(),
-                         "exudyn": exudyn.__version__, "python": platform.python_version()},
+                         "exudyn": EXUDYN_VERSION, "python": platform.python_version()},
         "inputs": scenario.raw,
     }
     out = None

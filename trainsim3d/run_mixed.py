@@ -138,7 +138,7 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
     names = tuple(criteria) if criteria is not None else tuple(CRITERIA)
     verdicts = evaluate(names, wheels)
     coupling = mixed.coupling.history()
-    import exudyn
+    from trainsim3d.mbs.system import EXUDYN_VERSION
 
     wall = time.perf_counter() - started
     metrics = {
@@ -168,7 +168,7 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
         "wall_split_s": {"1d_pass": t_1d - started, "1d_to_window": t_lead - t_1d,
                          "build_3d": t_build - t_lead, "mixed_run": t_3d - t_build},
         "code_version": {"trainsim3d": __version__, "git": _git_revision(),
-                         "exudyn": exudyn.__version__, "python": platform.python_version()},
+                         "exudyn": EXUDYN_VERSION, "python": platform.python_version()},
         "inputs": scenario.raw,
     }
     out = None

@@ -38,6 +38,9 @@ import exudyn as exu  # noqa: E402  (after the headless switch)
 import exudyn.itemInterface as eii  # noqa: E402
 import exudyn.utilities as eu  # noqa: E402
 
+EXUDYN_VERSION: str = str(exu.__version__)
+"""The Exudyn version the 3-D models run on (for the results' provenance)."""
+
 PreStepHook = Callable[[float], None]
 """``hook(t_s)``: called once per accepted step with the time at the start of that step."""
 

@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import html
 import json
-import os
-import shutil
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -22,6 +20,7 @@ import numpy as np
 from trainsim3d.longitudinal.kernel import EX_MAX_N, EX_MIN_N
 from trainsim3d.metrics.wheel_rail import derailment_coefficient
 from trainsim3d.metrics.wheels import wheel_columns
+from trainsim3d.outputs import write_folder_atomically
 from trainsim3d.report.run3d import (_json_default, _rows, plot_3d_histories,
                                      write_wheels_csv)
 
@@ -144,12 +143,8 @@ def write_mixed_run(out: Path, histories: Mapping[str, np.ndarray], metrics: dic
                     plots: bool = True) -> Path:
     """Write a mixed run's folder (module docstring); a failure leaves a previous folder."""
     out = Path(out).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir()
-    try:
+
+    def write(tmp: Path) -> None:
         write_wheels_csv(histories, tmp / "wheels.csv")
         forces = coupling["coupler_force_n"]
         n = forces.shape[1] if forces.ndim == 2 else 0
@@ -171,16 +166,8 @@ def write_mixed_run(out: Path, histories: Mapping[str, np.ndarray], metrics: dic
             images += plot_3d_histories(histories, tmp, title=metrics["scenario"])
             write_mixed_report(metrics, images, tmp)
             files += ["report.html", *[Path(p).name for p in images]]
-        metrics = dict(metrics, outputs=files)
-        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2, default=_json_default))
-        old = None
-        if out.exists():
-            old = out.parent / f".{out.name}.old-{os.getpid()}"
-            out.rename(old)
-        tmp.rename(out)
-        if old is not None:
-            shutil.rmtree(old)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        written = dict(metrics, outputs=files)
+        (tmp / "metrics.json").write_text(json.dumps(written, indent=2, default=_json_default))
+
+    write_folder_atomically(out, write)
     return out
