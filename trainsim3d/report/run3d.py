@@ -12,15 +12,14 @@ import csv
 import html
 import json
 import math
-import os
 import re
-import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from trainsim3d.errors import InputError
+from trainsim3d.outputs import write_folder_atomically
 
 FIRST_COLUMNS = ("time_s", "distance_m")
 
@@ -183,17 +182,14 @@ def write_3d_run(out: Path, histories: Mapping[str, np.ndarray], metrics: dict, 
     """Write a 3-D run's folder: ``wheels.csv``, ``metrics.json`` and, with *plots*, the scene
     (``scene.glb``/``scene.png`` from *meshes*), the history plots and ``report.html``.
 
-    Everything is written into a temporary sibling folder (``.NAME.partial-PID``) that is
+    Everything is written into a temporary sibling folder (``.NAME.partial-*``) that is
     renamed to *out* when complete; an existing *out* is replaced only then. A failure removes
-    the temporary folder and leaves any previous *out* as it was.
+    the temporary folder and leaves any previous *out* as it was
+    (:func:`trainsim3d.outputs.write_folder_atomically`).
     """
     out = Path(out).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir()
-    try:
+
+    def write(tmp: Path) -> None:
         write_wheels_csv(histories, tmp / "wheels.csv")
         files = ["wheels.csv", "metrics.json"]
         coupler_columns = _columns(histories, r"c\d+_")
@@ -212,19 +208,10 @@ def write_3d_run(out: Path, histories: Mapping[str, np.ndarray], metrics: dict, 
             pngs = plot_3d_histories(histories, tmp, title=metrics["scenario"])
             write_3d_report(metrics, pngs, tmp, scene_files=scene)
             files += [*scene, "report.html", *[p.name for p in pngs]]
-        metrics = dict(metrics, outputs=files)
-        (tmp / "metrics.json").write_text(json.dumps(metrics, indent=2, default=_json_default))
-        old = None
-        if out.exists():
-            old = out.parent / f".{out.name}.old-{os.getpid()}"
-            out.rename(old)
-        tmp.rename(out)
-        if old is not None:
-            shutil.rmtree(old)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out
+        done = dict(metrics, outputs=files)
+        (tmp / "metrics.json").write_text(json.dumps(done, indent=2, default=_json_default))
+
+    return write_folder_atomically(out, write, option="output folder")
 
 
 def _json_default(value):
