@@ -30,7 +30,6 @@ What a 3-D run does not model yet (refused with a clear error, not ignored): loc
 from __future__ import annotations
 
 import platform
-import subprocess
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -41,6 +40,7 @@ import numpy as np
 from trainsim3d import __version__
 from trainsim3d.errors import InputError
 from trainsim3d.params.track3d import SIDES, Track3dSettings
+from trainsim3d.provenance import git_revision
 
 CURVE_MIN_CURVATURE_1PM = 1.0 / 10000.0
 """Below this |curvature| (R > 10 km) a run counts as on tangent track: no outer rail."""
@@ -65,15 +65,6 @@ def outer_side(curvature_1pm) -> str | None:
     if left == right:
         return None
     return "right" if left else "left"
-
-
-def _git_revision() -> str:
-    try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, cwd=Path(__file__).resolve().parent, timeout=5)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def check_track3d_names(settings: Track3dSettings) -> None:
@@ -244,7 +235,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
         "wall_s": wall, "wall_build_s": built - started,
         "wall_per_simulated_s": (wall - (built - started))
         / (scenario.duration_s + settings.settle_s),
-        "code_version": {"trainsim3d": __version__, "git": _git_revision(),
+        "code_version": {"trainsim3d": __version__, "git": git_revision(),
                          "exudyn": EXUDYN_VERSION, "python": platform.python_version()},
         "inputs": scenario.raw,
     }

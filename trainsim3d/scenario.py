@@ -53,7 +53,6 @@ import json
 import math
 import platform
 import shutil
-import subprocess
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -76,6 +75,7 @@ from trainsim3d.params.schema import (Field, check_interval, check_sections, che
                                       read_toml)
 from trainsim3d.params.track3d import Track3dSettings, resolve_track3d_paths, track3d_from_table
 from trainsim3d.params.vehicles import find_vehicle_file, load_vehicle
+from trainsim3d.provenance import git_revision
 from trainsim3d.track import load_route
 
 TABLE_SECTIONS = ("meta", "scenario", "brakes", "window", "output", "track3d")
@@ -454,15 +454,6 @@ def load_scenario(path_or_name: str | Path, *,
 
 # ---- running and the results folder ------------------------------------------------------
 
-def _git_revision() -> str:
-    try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, cwd=Path(__file__).resolve().parent, timeout=5)
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
 def _extreme_kn(extreme) -> float | None:
     return None if extreme is None else extreme.force_n / 1e3
 
@@ -502,7 +493,7 @@ def build_summary(scenario: Scenario, result: LongitudinalResult, worst: dict, *
         "top_couplers": worst["ranking"][:10],
         "energy_j": result.energy_j,
         "outputs": [*OUTPUT_FILES, *[Path(p).name for p in plots]],
-        "provenance": {"trainsim3d": __version__, "git": _git_revision(),
+        "provenance": {"trainsim3d": __version__, "git": git_revision(),
                        "python": platform.python_version(), "settings": result.settings,
                        "inputs": scenario.raw},
     }

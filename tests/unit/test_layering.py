@@ -17,6 +17,7 @@ MAY_IMPORT = {
     "errors": set(),
     "units": {"errors"},
     "outputs": {"errors"},
+    "provenance": set(),
     "reference": {"errors", "units"},
     "references": {"errors", "units"},
     "data": {"errors", "units"},
@@ -47,7 +48,7 @@ MAY_IMPORT = {
 }
 # the top package (its __version__), errors, units and the output writers may be imported by
 # anyone
-EVERYWHERE = {"", "errors", "units", "outputs"}
+EVERYWHERE = {"", "errors", "units", "outputs", "provenance"}
 # scenario.run_scenario(output_dir=..., plots=...) writes the results folder with the report
 # writers: the one import of a module above, made inside the writing function only
 EXCEPTIONS = {("trainsim3d.scenario", "report"), ("trainsim3d.run3d", "report"),

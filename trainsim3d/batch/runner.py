@@ -11,7 +11,7 @@ from pathlib import Path
 from trainsim3d.batch import store
 from trainsim3d.batch.backends import open_backend
 from trainsim3d.batch.execute import RunTask
-from trainsim3d.batch.provenance import code_version
+from trainsim3d.provenance import code_version
 from trainsim3d.batch.spec import BatchSpec, RunSpec
 from trainsim3d.batch.stats import batch_statistics, interval_narrow_enough
 

@@ -42,7 +42,7 @@ import numpy as np
 
 from trainsim3d.batch import adapter
 from trainsim3d.batch.distributions import check_distribution, draw
-from trainsim3d.batch.provenance import code_version
+from trainsim3d.provenance import code_version
 from trainsim3d.errors import InputError, closest_name
 from trainsim3d.params.datapath import find_data_file
 from trainsim3d.params.schema import Field, check_table, read_toml

@@ -1,5 +1,8 @@
 """Code version of a run: the package version and, in a git checkout, the commit and a digest
-of uncommitted changes to the package, so that a run id changes whenever the code does."""
+of uncommitted changes to the package, so that a run id changes whenever the code does.
+
+One place for every writer of results (runs, 3-D runs, batches) to say which code made them.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +13,7 @@ from pathlib import Path
 
 from trainsim3d import __version__
 
-PACKAGE_DIR = Path(__file__).resolve().parents[1]
+PACKAGE_DIR = Path(__file__).resolve().parent
 
 
 def _git(*args: str) -> str | None:
@@ -36,3 +39,10 @@ def code_version() -> str:
     if diff:
         version += ".dirty" + hashlib.sha256(diff.encode()).hexdigest()[:10]
     return version
+
+
+@lru_cache(maxsize=1)
+def git_revision() -> str:
+    """The short commit of the checkout the package runs from, or ``"unknown"``."""
+    out = _git("rev-parse", "--short", "HEAD")
+    return out.strip() if out and out.strip() else "unknown"
