@@ -89,8 +89,9 @@ PUBLISHED = {  # Liu, Wang, Zhai et al. 2016, section 6.3: (tested, simulated)
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason=(
-    "known regression: since the 3-D couplers and brake shoes landed, the 3-D solve of three "
-    "C70 on R 500 m diverges at t = 4.57 s (v1_ws1 17.5 mm off centre); not yet diagnosed"))
+    "known regression: it passed on the 3-D runner's branch alone; on main, with the 3-D "
+    "couplers and brake shoes merged in, the 3-D solve of three C70 on R 500 m diverges at "
+    "t = 4.57 s (v1_ws1 17.5 mm off centre); not yet diagnosed"))
 def test_c70_curving_r500_against_the_published_band(tmp_path):
     """The leading wheelset of the first C70 in scenarios/c70_curving_r500.toml: maxima of
     the outer and inner wheels' Y, Q and Y/Q, printed against the published band.
