@@ -39,7 +39,8 @@ from trainsim3d.longitudinal.solver import solve
 from trainsim3d.metrics.criteria import CRITERIA, evaluate
 from trainsim3d.metrics.wheels import wheel_maxima
 from trainsim3d.mixed import build_mixed_3d, start_mixed, window_rule_from_table
-from trainsim3d.run3d import (CURVE_MIN_CURVATURE_1PM, _git_revision, check_track3d_names,
+from trainsim3d.provenance import git_revision
+from trainsim3d.run3d import (CURVE_MIN_CURVATURE_1PM, check_track3d_names,
                               consist_vehicles, outer_side)
 from trainsim3d.window import Window, select_window
 
@@ -167,7 +168,7 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
         "wall_s": wall,
         "wall_split_s": {"1d_pass": t_1d - started, "1d_to_window": t_lead - t_1d,
                          "build_3d": t_build - t_lead, "mixed_run": t_3d - t_build},
-        "code_version": {"trainsim3d": __version__, "git": _git_revision(),
+        "code_version": {"trainsim3d": __version__, "git": git_revision(),
                          "exudyn": EXUDYN_VERSION, "python": platform.python_version()},
         "inputs": scenario.raw,
     }
