@@ -35,12 +35,13 @@ TWENTY = ('"scenario.start_speed_kmh" = {start = 40.0, stop = 80.0, step = 10.0}
 FAILING = ('"scenario.start_speed_kmh" = [60.0]\n'
            '"vehicles.hxd2.vehicle.mass_kg" = [500.0, 126000.0, -1.0]')
 FAILING_ZIP = ('[zip]\n"scenario.dt_s" = [0.05, 1e-5]\n'
-               '"scenario.duration_s" = [4.0, 20.0]')
+               '"scenario.duration_s" = [4.0, 400.0]')
 
 
 def write_failing_batch(path: Path) -> Path:
     """Six runs: a 500 kg locomotive at dt 0.05 s diverges, -1 kg is refused by the vehicle
-    loader, 20 s simulated at dt 1e-5 s (2 million steps, several seconds) exceeds a 1 s limit,
+    loader, 400 s simulated at dt 1e-5 s (40 million steps of 7 vehicles: several seconds even on
+    an idle machine; 20 s finished inside the limit there) exceeds a 1 s limit,
     and 4 s of the 126 t locomotive at dt 0.05 s is fine."""
     return write_batch(path, vary=FAILING, fixed="", extra=FAILING_ZIP)
 

@@ -74,7 +74,7 @@ def test_failed_runs_are_recorded_and_the_batch_goes_on(failing_batch, tmp_path,
     assert rows[(4.0, 126000.0)]["status"] == "done"
     assert "diverged" in rows[(4.0, 500.0)]["error"]
     assert "mass_kg" in rows[(4.0, -1.0)]["error"] and "out of range" in rows[(4.0, -1.0)]["error"]
-    assert "timed out after 1 s" in rows[(20.0, 126000.0)]["error"]
+    assert "timed out after 1 s" in rows[(400.0, 126000.0)]["error"]
     assert all(r["status"] == "failed" for k, r in rows.items() if k != (4.0, 126000.0))
     kinds = {store.read_json(out / "runs" / r["run_id"] / "failure.json")["kind"]
              for r in rows.values() if r["status"] == "failed"}
