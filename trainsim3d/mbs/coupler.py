@@ -182,42 +182,34 @@ class CouplerHandle:
                 f"c{n}_lateral_rear_kN": 1e-3 * float(f2[1])}
 
 
-def _element_force(model: MbsModel, obj: int) -> np.ndarray:
-    # the car body is marker 0 of the element and receives +f, the element's spring force
+def _output(model: MbsModel, obj: int, variable) -> np.ndarray:
+    """An element output in its local frame (the car body is marker 0 and receives +force)."""
     model.assemble()
-    return np.asarray(model.mbs.GetObjectOutput(obj, exu.OutputVariableType.ForceLocal),
-                      dtype=float)
+    return np.asarray(model.mbs.GetObjectOutput(obj, variable), dtype=float)
+
+
+def _element_force(model: MbsModel, obj: int) -> np.ndarray:
+    return _output(model, obj, exu.OutputVariableType.ForceLocal)
 
 
 def _element_torque(model: MbsModel, obj: int) -> np.ndarray:
-    model.assemble()
-    return np.asarray(model.mbs.GetObjectOutput(obj, exu.OutputVariableType.TorqueLocal),
-                      dtype=float)
+    return _output(model, obj, exu.OutputVariableType.TorqueLocal)
 
 
 def _displacement(model: MbsModel, obj: int) -> np.ndarray:
-    model.assemble()
-    return np.asarray(model.mbs.GetObjectOutput(obj, exu.OutputVariableType.DisplacementLocal),
-                      dtype=float)
+    return _output(model, obj, exu.OutputVariableType.DisplacementLocal)
 
 
 def _velocity(model: MbsModel, obj: int) -> np.ndarray:
-    model.assemble()
-    return np.asarray(model.mbs.GetObjectOutput(obj, exu.OutputVariableType.VelocityLocal),
-                      dtype=float)
+    return _output(model, obj, exu.OutputVariableType.VelocityLocal)
 
 
 def _rotation(model: MbsModel, obj: int) -> np.ndarray:
-    model.assemble()
-    return np.asarray(model.mbs.GetObjectOutput(obj, exu.OutputVariableType.Rotation),
-                      dtype=float)
+    return _output(model, obj, exu.OutputVariableType.Rotation)
 
 
 def _angular_velocity(model: MbsModel, obj: int) -> np.ndarray:
-    model.assemble()
-    return np.asarray(model.mbs.GetObjectOutput(obj,
-                                                exu.OutputVariableType.AngularVelocityLocal),
-                      dtype=float)
+    return _output(model, obj, exu.OutputVariableType.AngularVelocityLocal)
 
 
 class _CouplerState:
