@@ -109,3 +109,38 @@ def tractive_effort_curve(speeds_mps, *, max_force_n, max_power_w, notch_fractio
     f = np.vectorize(lambda v: power_limited_traction_n(v, notch_fraction, max_force_n,
                                                         max_power_w))
     return f(np.asarray(speeds_mps, dtype=float))
+
+
+def locomotive_effort_n(traction, *, speed_mps: float, notch_fraction: float) -> float:
+    """Signed wheel-rail effort of a locomotive: traction positive, dynamic brake negative (N).
+
+    *traction* is a vehicle's :class:`~trainsim3d.params.specs.TractionSpec`; the notch
+    fraction ``n/N`` is in [-1, 1] (negative: dynamic brake). The envelope is the one the 1-D
+    kernel evaluates for that law (:func:`power_limited_traction_n`,
+    :func:`power_limited_dynamic_brake_n`, or :func:`notch_table_effort_n` with the
+    dynamic-brake table faded by :func:`dynamic_brake_fade`); the adhesion cap of the 1-D engine
+    is not applied here (a 3-D model gets its adhesion limit from the wheel-rail contact).
+
+    References
+    ----------
+    CHOU_XIA_2007
+    TRAIN_TRACK_2016
+    """
+    nf = float(notch_fraction)
+    if nf == 0.0:
+        return 0.0
+    v = float(speed_mps)
+    if traction.law == "power_limited":
+        if nf > 0.0:
+            return float(power_limited_traction_n(v, nf, traction.max_force_n,
+                                                  traction.max_power_w))
+        return -float(power_limited_dynamic_brake_n(v, -nf, traction.max_dynamic_brake_n,
+                                                    traction.max_dynamic_brake_power_w))
+    speeds, forces = ((traction.table_speed_mps, traction.table_force_n) if nf > 0.0
+                      else (traction.db_table_speed_mps, traction.db_table_force_n))
+    if not speeds:
+        return 0.0
+    rows = np.atleast_2d(np.asarray(forces, dtype=float))
+    effort = float(notch_table_effort_n(v, abs(nf), np.asarray(speeds, dtype=float)[None, :],
+                                        rows[None, :, :], 0, len(speeds), rows.shape[0]))
+    return effort if nf > 0.0 else -effort * float(dynamic_brake_fade(v))

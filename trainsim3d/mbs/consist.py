@@ -59,6 +59,7 @@ from trainsim3d.mbs.brake_shoe import (BrakeShoeHandle, BrakeSignal, ShoeBrake,
 from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
 from trainsim3d.mbs.coupler import CouplerHandle, CouplerSpec, add_coupler
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
+from trainsim3d.mbs.locomotive import LocomotiveHandle, NotchSchedule, add_locomotive
 from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.scene import Scene
 from trainsim3d.mbs.speed_control import (SpeedController, add_point_force, add_point_torque,
@@ -69,6 +70,8 @@ from trainsim3d.mbs.wagon import WagonHandle, add_wagon
 from trainsim3d.mbs.wheel_rail import (RailFriction, WheelRailHandle, WheelRailSettings,
                                        add_wheel_rail)
 from trainsim3d.params.mbs import MbsWagon
+from trainsim3d.params.mbs_locomotive import MbsLocomotive
+from trainsim3d.params.specs import TractionSpec
 from trainsim3d.params.track3d import Track3dSettings
 from trainsim3d.track import Alignment, TrackIrregularity, fra_irregularity
 from trainsim3d.track import read_measured_irregularity
@@ -91,10 +94,11 @@ SETTLE_DAMPING_OFF = 0.8
 
 @dataclass(frozen=True)
 class ConsistVehicle:
-    """One vehicle of a 3-D consist: its name, ``[mbs]`` data and length over couplers."""
+    """One vehicle of a 3-D consist: its name, ``[mbs]`` data (a wagon's, or a locomotive's:
+    :mod:`trainsim3d.mbs.locomotive`) and length over couplers."""
 
     name: str
-    wagon: MbsWagon
+    wagon: MbsWagon | MbsLocomotive
     length_m: float
 
 
@@ -219,6 +223,8 @@ class Consist3d:
             out.update(contact.sample(model))
         for wagon in self.wagons:
             out.update(wagon.sample(model))
+            if isinstance(wagon, LocomotiveHandle):
+                wagon.add_wheelset_columns(out)
             t = self.rails.track_frame(wagon.wheelsets[0])[:, 0]
             out[f"v{wagon.vehicle}_speed_kmh"] = 3.6 * float(np.dot(
                 model.velocity(wagon.body), t))
@@ -461,8 +467,26 @@ class SettleDampers:
             set_point_torque(model, self._torque[k], -c * np.dot(w, t[k]) * t[k])
 
 
+def _end(vehicle, end: str):
+    """What a coupler, join or end force at the *end* of a vehicle attaches to: the wagon's
+    handle, or the locomotive's unit at that end (:meth:`LocomotiveHandle.end`)."""
+    return vehicle.end(end) if isinstance(vehicle, LocomotiveHandle) else vehicle
+
+
+def _add_vehicle(model: MbsModel, alignment: Alignment, vehicle: ConsistVehicle, *, place: int,
+                 s_m: float, speed_mps: float, scene: Scene):
+    if isinstance(vehicle.wagon, MbsLocomotive):
+        return add_locomotive(model, alignment, locomotive=vehicle.wagon, vehicle=place,
+                              s_m=s_m, speed_mps=speed_mps, scene=scene, name=vehicle.name)
+    return add_wagon(model, alignment, wagon=vehicle.wagon, vehicle=place, s_m=s_m,
+                     speed_mps=speed_mps, scene=scene)
+
+
 def _vehicle_bodies(wagon: WagonHandle):
-    """Car body, bolsters and side frames (the sprung and semi-sprung bodies)."""
+    """Car body, bolsters and side frames (the sprung and semi-sprung bodies); a
+    locomotive's car bodies and bogie frames."""
+    if isinstance(wagon, LocomotiveHandle):
+        return wagon.sprung_bodies()
     out = [wagon.body]
     for bogie in wagon.bogies:
         out.append(bogie.bolster)
@@ -483,7 +507,8 @@ def _add_couplers(model: MbsModel, wagons, rows, first: int) -> list[CouplerHand
                                  "[mbs.coupler] table; 3-D couplers need it")
         spec = CouplerSpec(draft_gear_row=row, front=front.data.coupler,
                            rear=rear.data.coupler)
-        out.append(add_coupler(model, front, rear, spec=spec, number=first + k))
+        out.append(add_coupler(model, _end(front, "rear"), _end(rear, "front"), spec=spec,
+                               number=first + k))
     return out
 
 
@@ -495,17 +520,36 @@ def _add_brakes(model: MbsModel, wagons, brakes, settle_s: float) -> tuple:
     for wagon, entry in zip(wagons, brakes):
         if entry is None:
             continue
+        if isinstance(wagon, LocomotiveHandle):
+            raise InputError(f"3-D consist: vehicle v{wagon.vehicle} ({wagon.name}) is a "
+                             "locomotive; brake shoes on 3-D locomotives are not built (pass "
+                             "None for it)")
         brake, signal = entry
         out.extend(add_wagon_brake_shoes(model, wagon, brake=brake,
                                          signal=signal.delayed(settle_s)))
     return tuple(out)
 
 
+def _add_drives(model: MbsModel, wagons, traction, settle_s: float) -> None:
+    if len(traction) != len(wagons):
+        raise InputError(f"3-D consist: {len(wagons)} vehicles need {len(wagons)} traction "
+                         f"entries (or None), got {len(traction)}")
+    for wagon, entry in zip(wagons, traction):
+        if entry is None:
+            continue
+        if not isinstance(wagon, LocomotiveHandle):
+            raise InputError(f"3-D consist: vehicle v{wagon.vehicle} ({wagon.name}) is not a "
+                             "locomotive; only locomotives take a traction entry")
+        spec, schedule = entry
+        wagon.attach_drive(model, spec, schedule.delayed(settle_s))
+
+
 def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
                   settings: Track3dSettings, start_s_m: float,
                   speed_mps: float, couplers: Sequence[np.ndarray] | None = None,
                   first_coupler: int = 1,
-                  brakes: Sequence[tuple[ShoeBrake, BrakeSignal] | None] | None = None
+                  brakes: Sequence[tuple[ShoeBrake, BrakeSignal] | None] | None = None,
+                  traction: Sequence[tuple[TractionSpec, NotchSchedule] | None] | None = None
                   ) -> Consist3d:
     """Build a 3-D consist: wagons, contact, rails, joins and speed holding (module docstring).
 
@@ -530,6 +574,9 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     brakes
         Per vehicle ``(ShoeBrake, BrakeSignal)`` or ``None`` (unbraked); the signals' times
         are run times (``t = 0`` at the end of the settle).
+    traction
+        Per vehicle ``(TractionSpec, NotchSchedule)`` for a locomotive's motors (its
+        ``[traction]`` as the 1-D loader reads it and its notches; run times), or ``None``.
     """
     if not vehicles:
         raise InputError("3-D consist: no vehicles")
@@ -547,8 +594,8 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     for front, rear in zip(vehicles, vehicles[1:]):
         centres.append(centres[-1] - 0.5 * (front.length_m + rear.length_m))
     scene = Scene()
-    wagons = [add_wagon(model, alignment, wagon=v.wagon, vehicle=k, s_m=s, speed_mps=speed_mps,
-                        scene=scene)
+    wagons = [_add_vehicle(model, alignment, v, place=k, s_m=s, speed_mps=speed_mps,
+                           scene=scene)
               for k, (v, s) in enumerate(zip(vehicles, centres), start=1)]
     # irregularities start ahead of the lead vehicle's build position and fade in from there:
     # every wheel starts on the perfect track it was built on and runs into them
@@ -573,6 +620,7 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     for k, (front, rear) in enumerate(zip(wagons, wagons[1:]), start=1):
         if couplers is not None:
             break
+        front, rear = _end(front, "rear"), _end(rear, "front")
         joins.append(add_longitudinal_join(
             model, f"join{k}", front_body=front.body,
             front_point_m=front.draft_key_point_m("rear"), rear_body=rear.body,
@@ -585,6 +633,8 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     consist.couplers = tuple(coupler_handles)
     if brakes is not None:
         consist.brake_shoes = _add_brakes(model, wagons, brakes, settings.settle_s)
+    if traction is not None:
+        _add_drives(model, wagons, traction, settings.settle_s)
     model.add_pre_step(consist._track_lead)
     if settings.settle_s > 0.0:
         bodies = [b for w in wagons for b in _vehicle_bodies(w)]
@@ -597,8 +647,9 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
                          natural_frequency_radps=settings.speed_control_frequency_radps,
                          damping_ratio=settings.speed_control_damping_ratio)
         controller = SpeedController(gains, target_speed_mps=speed_mps, step_s=settings.step_s)
-        front = add_point_force(model, wagons[0].body, wagons[0].draft_key_point_m("front"))
-        rear = add_point_force(model, wagons[-1].body, wagons[-1].draft_key_point_m("rear"))
+        lead, tail = _end(wagons[0], "front"), _end(wagons[-1], "rear")
+        front = add_point_force(model, lead.body, lead.draft_key_point_m("front"))
+        rear = add_point_force(model, tail.body, tail.draft_key_point_m("rear"))
         attach_speed_controller(
             model, controller, lead_body=wagons[0].body, tangent=consist.lead_tangent,
             front=front, rear=rear,

@@ -330,6 +330,10 @@ def mbs_from_table(raw_file: dict, *, where: str) -> MbsWagon:
     raw = raw_file["mbs"]
     if not isinstance(raw, dict):
         raise InputError(f"{where} [mbs]: expected a table")
+    if raw.get("kind", "wagon") != "wagon":
+        raise InputError(f"{where} [mbs]: kind = {raw['kind']!r} is not a wagon's 3-D data; "
+                         "load it with trainsim3d.params.mbs.load_mbs_vehicle")
+    raw = {k: v for k, v in raw.items() if k != "kind"}
     valid = tuple(SECTIONS) + tuple(OPTIONAL_SECTIONS) + tuple(f.name for f in TOP)
     for key in raw:
         if key not in valid:
@@ -424,6 +428,20 @@ def _check_consistency(w: MbsWagon, raw_file: dict, where: str) -> None:
             abs(veh["wheelbase_m"] - w.bogie.centre_distance_m) > 1e-6:
         raise InputError(f"{where} [mbs.bogie] centre_distance_m: {w.bogie.centre_distance_m} m "
                          f"differs from [vehicle] wheelbase_m = {veh['wheelbase_m']} m")
+
+
+def load_mbs_vehicle(name_or_path: str | Path):
+    """Read and validate the ``[mbs]`` section of a wagon or locomotive file: an
+    :class:`MbsWagon`, or with ``[mbs] kind = "locomotive"`` a
+    :class:`trainsim3d.params.mbs_locomotive.MbsLocomotive`."""
+    from trainsim3d.params.mbs_locomotive import locomotive_from_table
+    from trainsim3d.params.vehicles import find_vehicle_file
+    path = find_vehicle_file(name_or_path)
+    raw = read_toml(path)
+    mbs = raw.get("mbs")
+    if isinstance(mbs, dict) and mbs.get("kind") == "locomotive":
+        return locomotive_from_table(raw, where=str(path))
+    return mbs_from_table(raw, where=str(path))
 
 
 def load_mbs_wagon(name_or_path: str | Path) -> MbsWagon:
