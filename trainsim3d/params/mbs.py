@@ -35,7 +35,9 @@ of rail, lateral positions from the track centre line, ``x`` forward from the bo
 Checks beyond the ranges: the parts add up to the 1-D ``[vehicle] mass_kg`` within 0.5 %, the
 bogie centres equal ``[vehicle] wheelbase_m``, the wedge does not self-lock, the heights are in
 the order of the parts (axle, springs, centre plate, body), and every name in
-``representative`` is a key of the section. Tare and loaded states are separate vehicle files
+``representative`` is a key of the section. A locomotive's ``[mbs]`` (``kind = "locomotive"``)
+is another schema (:mod:`trainsim3d.params.mbs_locomotive`); this loader refuses it and
+:func:`trainsim3d.params.mbs_vehicle.load_mbs_vehicle` reads either. Tare and loaded states are separate vehicle files
 (``c80`` and ``c80_tare``) with their own 1-D sections, so a consist can name either.
 """
 
@@ -332,7 +334,7 @@ def mbs_from_table(raw_file: dict, *, where: str) -> MbsWagon:
         raise InputError(f"{where} [mbs]: expected a table")
     if raw.get("kind", "wagon") != "wagon":
         raise InputError(f"{where} [mbs]: kind = {raw['kind']!r} is not a wagon's 3-D data; "
-                         "load it with trainsim3d.params.mbs.load_mbs_vehicle")
+                         "load it with trainsim3d.params.mbs_vehicle.load_mbs_vehicle")
     raw = {k: v for k, v in raw.items() if k != "kind"}
     valid = tuple(SECTIONS) + tuple(OPTIONAL_SECTIONS) + tuple(f.name for f in TOP)
     for key in raw:
@@ -428,20 +430,6 @@ def _check_consistency(w: MbsWagon, raw_file: dict, where: str) -> None:
             abs(veh["wheelbase_m"] - w.bogie.centre_distance_m) > 1e-6:
         raise InputError(f"{where} [mbs.bogie] centre_distance_m: {w.bogie.centre_distance_m} m "
                          f"differs from [vehicle] wheelbase_m = {veh['wheelbase_m']} m")
-
-
-def load_mbs_vehicle(name_or_path: str | Path):
-    """Read and validate the ``[mbs]`` section of a wagon or locomotive file: an
-    :class:`MbsWagon`, or with ``[mbs] kind = "locomotive"`` a
-    :class:`trainsim3d.params.mbs_locomotive.MbsLocomotive`."""
-    from trainsim3d.params.mbs_locomotive import locomotive_from_table
-    from trainsim3d.params.vehicles import find_vehicle_file
-    path = find_vehicle_file(name_or_path)
-    raw = read_toml(path)
-    mbs = raw.get("mbs")
-    if isinstance(mbs, dict) and mbs.get("kind") == "locomotive":
-        return locomotive_from_table(raw, where=str(path))
-    return mbs_from_table(raw, where=str(path))
 
 
 def load_mbs_wagon(name_or_path: str | Path) -> MbsWagon:

@@ -73,3 +73,39 @@ def test_per_notch_tables_interpolate_between_notches():
 def test_adhesion_limit():
     # mu m g: 0.35 * 200 t * 9.81 = 686.7 kN
     assert tr.adhesion_limit_n(200e3, 0.35) == pytest.approx(686.7e3, rel=1e-12)
+
+
+def _spec(**kw):
+    from trainsim3d.params.specs import TractionSpec
+    base = dict(notches=12, continuous_notch=True, law="power_limited", max_force_n=F,
+                max_power_w=P, max_dynamic_brake_n=461e3, max_dynamic_brake_power_w=P)
+    base.update(kw)
+    return TractionSpec(**base)
+
+
+def test_locomotive_effort_signed_envelope_against_closed_form():
+    """The 3-D motors' signed effort: +(n/N) min(F, P/max(v, 1)) in traction, and
+    -(n/N) min(F_db, P_db/max(v, 1)) min(1, v/2.8) in dynamic brake (the 1-D kernel's law)."""
+    spec = _spec()
+    for v in (0.0, 0.5, 2.0, 10.0, 12.0, 20.0, 30.0):
+        for nf in (0.25, 1.0):
+            expect = nf * min(F, P / max(v, 1.0))
+            assert tr.locomotive_effort_n(spec, speed_mps=v, notch_fraction=nf) == \
+                pytest.approx(expect, rel=1e-12)
+            brake = nf * min(461e3, P / max(v, 1.0)) * min(1.0, v / 2.8)
+            assert tr.locomotive_effort_n(spec, speed_mps=v, notch_fraction=-nf) == \
+                pytest.approx(-brake, rel=1e-12, abs=1e-9)
+    assert tr.locomotive_effort_n(spec, speed_mps=10.0, notch_fraction=0.0) == 0.0
+
+
+def test_locomotive_effort_table_law_interpolates_and_fades():
+    """Table law: one full-notch row scaled by n/N, linear between the speeds; the
+    dynamic-brake table faded below 2.8 m/s (hand interpolation)."""
+    spec = _spec(law="table", table_speed_mps=(0.0, 10.0, 20.0),
+                 table_force_n=((600e3, 500e3, 300e3),), db_table_speed_mps=(0.0, 20.0),
+                 db_table_force_n=((400e3, 200e3),))
+    assert tr.locomotive_effort_n(spec, speed_mps=15.0, notch_fraction=0.5) == \
+        pytest.approx(0.5 * 400e3, rel=1e-12)
+    # brake at 1.4 m/s: table 400 - 200 * 1.4 / 20 = 386 kN, faded by 1.4 / 2.8
+    assert tr.locomotive_effort_n(spec, speed_mps=1.4, notch_fraction=-1.0) == \
+        pytest.approx(-386e3 * 0.5, rel=1e-12)

@@ -83,7 +83,10 @@ def test_units_in_strings_are_converted():
 
 
 def test_files_without_3d_data_and_unknown_names_are_refused():
-    with pytest.raises(InputError, match=r"hxd2.toml: no \[mbs\] section"):
+    with pytest.raises(InputError, match=r"ss4.toml: no \[mbs\] section"):
+        load_mbs_wagon("ss4")
+    with pytest.raises(InputError, match=r"hxd2.toml \[mbs\]: kind = 'locomotive' is not a "
+                                         "wagon's 3-D data"):
         load_mbs_wagon("hxd2")
     with pytest.raises(InputError, match="unknown vehicle 'c08'"):
         load_mbs_wagon("c08")

@@ -1,0 +1,23 @@
+"""A vehicle file's ``[mbs]`` section, wagon or locomotive: one loader that dispatches on
+``[mbs] kind`` (absent or ``"wagon"``: :mod:`trainsim3d.params.mbs`; ``"locomotive"``:
+:mod:`trainsim3d.params.mbs_locomotive`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from trainsim3d.params.mbs import MbsWagon, mbs_from_table
+from trainsim3d.params.mbs_locomotive import MbsLocomotive, locomotive_from_table
+from trainsim3d.params.schema import read_toml
+
+
+def load_mbs_vehicle(name_or_path: str | Path) -> MbsWagon | MbsLocomotive:
+    """Read and validate the ``[mbs]`` section of a wagon or locomotive file (name or path,
+    resolved as the 1-D loader resolves it)."""
+    from trainsim3d.params.vehicles import find_vehicle_file  # one resolver for vehicle names
+    path = find_vehicle_file(name_or_path)
+    raw = read_toml(path)
+    mbs = raw.get("mbs")
+    if isinstance(mbs, dict) and mbs.get("kind") == "locomotive":
+        return locomotive_from_table(raw, where=str(path))
+    return mbs_from_table(raw, where=str(path))
