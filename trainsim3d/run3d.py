@@ -21,10 +21,13 @@ Neighbours are joined by the 3-D couplers (:mod:`trainsim3d.mbs.coupler`) with t
 engine's connection rows when every wagon has ``[mbs.coupler]`` data, else by plain joins.
 Time-triggered air-brake commands of ``[[driving]]`` brake the wagons through their brake
 shoes (:func:`brake_setups`; the run needs ``[track3d] speed_control = false``).
+Locomotives (``[mbs] kind = "locomotive"``, :mod:`trainsim3d.mbs.locomotive`) run on the
+time-triggered notches of their traction group (:func:`traction_setups`; also with the speed
+holder off).
 
-What a 3-D run does not model yet (refused with a clear error, not ignored): locomotives in
-3-D, traction notches, position-triggered or mixed service/emergency brake commands,
-``[[faults]]``.
+What a 3-D run does not model yet (refused with a clear error, not ignored): brake shoes on
+locomotives, position-triggered notch or brake commands, mixed service/emergency brake
+commands, ``[[faults]]``.
 """
 
 from __future__ import annotations
@@ -108,18 +111,25 @@ def _check_schedule(scenario) -> None:
         if (event.brake or event.emergency) and scenario.track3d.speed_control:
             raise InputError(f"{where} [[driving]] #{k}: a braking 3-D run needs [track3d] "
                              "speed_control = false (the speed holder would fight the brake)")
+        if event.notches and event.time_s is None:
+            raise InputError(f"{where} [[driving]] #{k}: a 3-D run takes notches at a time "
+                             "(at_s), not at a position")
         if any(abs(n) > 0 for n in event.notches.values()):
-            raise InputError(f"{where} [[driving]] #{k}: traction notches need locomotives, "
-                             "which are not built in 3-D yet")
+            if scenario.track3d.speed_control:
+                raise InputError(f"{where} [[driving]] #{k}: a 3-D run under traction needs "
+                                 "[track3d] speed_control = false (the speed holder would "
+                                 "fight the motors)")
     if scenario.raw.get("faults"):
-        raise InputError(f"{where} [[faults]]: locomotive faults need 3-D locomotives (not "
-                         "built yet)")
+        raise InputError(f"{where} [[faults]]: locomotive faults are not modelled in a 3-D "
+                         "run")
 
 
-def consist_vehicles(scenario, places: Sequence[int] | None = None) -> list:
+def consist_vehicles(scenario, places: Sequence[int] | None = None, *,
+                     locomotives: bool = False) -> list:
     """The scenario's vehicles as :class:`trainsim3d.mbs.ConsistVehicle` (``[mbs]`` data); with
-    *places* (1-based consist places) only those (the window of a mixed run)."""
-    from trainsim3d.params.mbs import load_mbs_wagon
+    *places* (1-based consist places) only those (the window of a mixed run). Locomotives only
+    with ``locomotives=True`` (a caller that drives their motors: :func:`traction_setups`)."""
+    from trainsim3d.params.mbs_vehicle import load_mbs_vehicle
 
     names = []
     for entry in scenario.raw["consist"]:
@@ -133,15 +143,38 @@ def consist_vehicles(scenario, places: Sequence[int] | None = None) -> list:
     for k, (ref, spec) in enumerate(zip(names, scenario.model.vehicles), start=1):
         if places is not None and k not in places:
             continue
-        if spec.kind == "locomotive":
+        if spec.kind == "locomotive" and not locomotives:
             raise InputError(f"{scenario.path} [[consist]]: vehicle {k} ({ref}) is a locomotive;"
-                             " locomotives are not built in 3-D yet (wagons only)")
+                             " locomotives in a mixed run's 3-D window are not driven yet "
+                             "(wagons only)")
         if ref not in cache:
-            cache[ref] = load_mbs_wagon(ref)
+            cache[ref] = load_mbs_vehicle(ref)
         out.append(ConsistVehicle(name=ref, wagon=cache[ref], length_m=spec.length_m))
     if len(out) > 6:
         raise InputError(f"{scenario.path} [[consist]]: {len(out)} vehicles in 3-D; fidelity "
                          "'3d' is for one to a few vehicles (at most 6): use a shorter consist")
+    return out
+
+
+def traction_setups(scenario) -> list | None:
+    """Per vehicle ``(TractionSpec, NotchSchedule)`` for locomotives from the scenario's
+    time-triggered ``[[driving]]`` notches of their traction group, ``None`` for wagons;
+    ``None`` when the consist has no locomotive."""
+    from trainsim3d.mbs.locomotive import NotchSchedule
+
+    vehicles = scenario.model.vehicles
+    if not any(v.kind == "locomotive" for v in vehicles):
+        return None
+    out = []
+    for spec in vehicles:
+        if spec.kind != "locomotive":
+            out.append(None)
+            continue
+        group = spec.traction_group
+        events = [(e.time_s, float(e.notches[group])) for e in scenario.controls
+                  if group in e.notches and e.time_s is not None]
+        out.append((spec.traction, NotchSchedule(events, notches=spec.traction.notches,
+                                                 continuous=spec.traction.continuous_notch)))
     return out
 
 
@@ -197,7 +230,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
     settings = scenario.track3d
     check_track3d_names(settings)
     _check_schedule(scenario)
-    vehicles = consist_vehicles(scenario)
+    vehicles = consist_vehicles(scenario, locomotives=True)
     started = time.perf_counter()
     couplers = None
     if len(vehicles) > 1 and all(v.wagon.coupler is not None for v in vehicles):
@@ -205,7 +238,7 @@ def run_3d(scenario, *, output_dir: str | Path | None = None, progress: bool = F
     consist = build_consist(vehicles, scenario.route, settings=settings,
                             start_s_m=scenario.start_position_m,
                             speed_mps=scenario.start_speed_mps, couplers=couplers,
-                            brakes=brake_setups(scenario))
+                            brakes=brake_setups(scenario), traction=traction_setups(scenario))
     built = time.perf_counter()
     histories = consist.run(scenario.duration_s, output_interval_s=settings.output_interval_s,
                             progress=progress)

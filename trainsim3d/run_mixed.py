@@ -19,7 +19,8 @@ and, given an output folder, writes ``wheels.csv``, ``metrics.json`` (with ``win
 ``limit``, ``value``, ``pass``), ``couplers_mixed.csv`` (the 1-D side's coupler forces during
 the mixed run), the plots and ``report.html`` (:mod:`trainsim3d.report.mixed_report`).
 
-Not modelled in the window (refused): locomotives in 3-D, and vehicles whose ``[brake]`` law is
+Not modelled in the window (refused): locomotives in 3-D (built, :mod:`trainsim3d.mbs.
+locomotive`, but their notches are not passed from the 1-D run yet), and vehicles whose ``[brake]`` law is
 not ``blocks`` (the 3-D brake shoes need the block data).
 """
 

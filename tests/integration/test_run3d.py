@@ -72,7 +72,10 @@ def test_run_3d_writes_its_files_and_wheel_loads_sum_to_the_weight(tmp_path, cap
 
 
 @pytest.mark.parametrize("consist,driving,message", [
-    ('vehicle = "hxd2"', "", "is a locomotive; locomotives are not built in 3-D yet"),
+    ('vehicle = "hxd2"', '[[driving]]\nat_s = 0.0\nnotch = 12',
+     "[[driving]] #1: a 3-D run under traction needs [track3d] speed_control = false"),
+    ('vehicle = "hxd2"', '[[driving]]\nat_km = 0.3\nnotch = 12',
+     "[[driving]] #1: a 3-D run takes notches at a time (at_s), not at a position"),
     ('vehicle = "c80"', '[[driving]]\nat_s = 1.0\nair_brake = "service"',
      "[[driving]] #1: a braking 3-D run needs [track3d] speed_control = false"),
     ('vehicle = "c80"\ncount = 9', "", "9 vehicles in 3-D"),
@@ -114,3 +117,27 @@ def test_run_3d_two_wagons_couplers_and_emergency_brake(tmp_path):
                 assert last[f"v{v}_ws{w}_{side}_shoe_N_kN"] == pytest.approx(
                     18.5 * 1.17 * beta, rel=1e-2)
             assert last[f"v{v}_ws{w}_brake_moment_kNm"] > 0.0
+
+
+def test_run_3d_locomotive_under_traction(tmp_path):
+    """An HXD1 alone at full notch from t = 0: the run writes the locomotive's 16 wheels and
+    its per-wheelset motor torque, T = F(v) / 8 * r with F = 9.6 MW / v at 60 km/h (the
+    power-limited envelope of [traction]; 1 %: the motors see the wheels' rim speed,
+    (1 + creepage) times the forward speed)."""
+    path = _scenario(tmp_path, consist='vehicle = "hxd1"',
+                     driving='[[driving]]\nat_s = 0.0\nnotch = 12', duration=0.1)
+    text = path.read_text().replace("settle_s = 1.0", "settle_s = 0.3\nspeed_control = false")
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-o", str(out), "--no-progress"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert len(metrics["wheels"]) == 16 and metrics["mass_t"] == pytest.approx(200.0)
+    with (out / "wheels.csv").open() as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    row = dict(zip(header, data[1]))
+    speed = row["v1_speed_kmh"] / 3.6
+    for w in range(1, 9):
+        assert row[f"v1_ws{w}_traction_torque_kNm"] == pytest.approx(
+            9.6e6 / speed / 8 * 0.625 * 1e-3, rel=1e-2)
+        assert row[f"v1_ws{w}_creep_fx_kN"] > 0.0
