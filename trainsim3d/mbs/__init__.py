@@ -6,6 +6,7 @@ Modules: :mod:`~trainsim3d.mbs.system` (the model, solver settings, hooks, diver
 (body shapes for the GLB and PNG pictures), :mod:`~trainsim3d.mbs.connectors` (six-axis
 elements defined in a global frame), :mod:`~trainsim3d.mbs.bogie` (the three-piece bogie),
 :mod:`~trainsim3d.mbs.wagon` (the freight wagon from a vehicle file's ``[mbs]`` data),
+:mod:`~trainsim3d.mbs.locomotive` (the double-unit Bo-Bo locomotive and its motors),
 :mod:`~trainsim3d.mbs.contact_table` (the contact package's search sampled for time
 integration), :mod:`~trainsim3d.mbs.wheel_rail` (the wheel-rail contact element and its
 outputs), :mod:`~trainsim3d.mbs.rails` (rails following the alignment, irregularities, track

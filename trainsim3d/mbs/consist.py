@@ -1,6 +1,8 @@
-"""A consist of 3-D wagons on the track: build from vehicle data, settle, run, record histories.
+"""A consist of 3-D vehicles on the track: build from vehicle data, settle, run, record histories.
 
-:func:`build_consist` places the wagons of a consist (front to rear, each facing +s) on the
+:func:`build_consist` places the wagons and locomotives (:mod:`trainsim3d.mbs.locomotive`,
+motors driven by ``traction=``; couplers, joins and end forces attach to a locomotive's
+end unit) of a consist (front to rear, each facing +s) on the
 route so that the lead car body's centre reaches ``start_s_m`` at ``t = 0`` after a settle of
 ``settle_s`` run at the start speed; it adds, per wheelset, the wheel-rail contact element
 (:mod:`trainsim3d.mbs.wheel_rail`, one contact table per profile pair and wheel radius) on the
