@@ -41,7 +41,10 @@ forces, are continuous at the start; with one mean offset for the window, a few 
 difference in the inner couplers' stretch became a step of the stiff boundary gear's force and
 diverged the 3-D solve 0.3 s into a 140 kPa braking run, measured), and the 1-D clock starts.
 The brake shoes follow the 1-D engine's application fraction of their vehicle
-(:class:`OneDBrakeSignal`: the filling law stays in the 1-D engine).
+(:class:`OneDBrakeSignal`: the filling law stays in the 1-D engine); a locomotive's motors
+follow the 1-D engine's notch fraction of that vehicle (:class:`OneDNotchSignal`: the driving
+commands, timed or placed, stay in the 1-D engine), ramped in with the boundary forces during
+the settle. A locomotive in the window has no brake shoes (not built in 3-D).
 
 Coupling error, measured (2026-12-15):
 
@@ -75,6 +78,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from trainsim3d.errors import InputError, SolverError
+from trainsim3d.longitudinal.kernel import CF_NOTCH
 from trainsim3d.longitudinal.model import TrainModel
 from trainsim3d.longitudinal.solver import stable_step_s
 from trainsim3d.longitudinal.stepping import TrainStepper
@@ -170,6 +174,11 @@ class BoundaryCoupling:
         rear = float(f[self.last]) if self.last < self.stepper.n_vehicles - 1 else 0.0
         return front, rear
 
+    def notch_fraction(self, vehicle: int) -> float:
+        """The 1-D engine's notch fraction ``n/N`` of *vehicle* (0-based) in the committed
+        controls (negative: dynamic brake)."""
+        return float(self.stepper.state.controls.cf[CF_NOTCH, vehicle])
+
     def brake_fraction(self, vehicle: int) -> float:
         """The 1-D engine's brake application fraction of *vehicle* (0-based), committed."""
         return float(self.stepper.state.brake_fraction[vehicle])
@@ -249,6 +258,23 @@ class OneDBrakeSignal:
     def step(self, t_s: float, dt_s: float) -> float:
         self.fraction = self.coupling.brake_fraction(self.vehicle)
         return self.fraction
+
+
+class OneDNotchSignal:
+    """Notch fraction of a 3-D locomotive taken from the 1-D engine's controls of the same
+    vehicle (duck type of :class:`trainsim3d.mbs.locomotive.NotchSchedule`: ``fraction``,
+    ``delayed``), times ``scale`` (the settle's ramp; 1 in the coupled run)."""
+
+    def __init__(self, coupling: BoundaryCoupling, vehicle: int) -> None:
+        self.coupling = coupling
+        self.vehicle = int(vehicle)
+        self.scale = 1.0
+
+    def delayed(self, extra_s: float) -> "OneDNotchSignal":
+        return self
+
+    def fraction(self, t_s: float) -> float:
+        return self.scale * self.coupling.notch_fraction(self.vehicle)
 
 
 @dataclass
@@ -352,9 +378,11 @@ def build_mixed_3d(start: MixedStart, vehicles, alignment, *, settings, rows,
 
     *vehicles*: :class:`trainsim3d.mbs.ConsistVehicle` of the window, front to rear; *rows*:
     the draft-gear rows of the couplers inside the window; *shoe_brakes*: per vehicle a
-    :class:`trainsim3d.mbs.ShoeBrake` or ``None``.
+    :class:`trainsim3d.mbs.ShoeBrake` or ``None`` (``None`` for a locomotive). Locomotives
+    get their motors driven by :class:`OneDNotchSignal`.
     """
     from trainsim3d.mbs import build_consist
+    from trainsim3d.mbs.consist import vehicle_end
     from trainsim3d.mbs.coupler import add_end_coupler
 
     coupling = start.coupling
@@ -369,11 +397,18 @@ def build_mixed_3d(start: MixedStart, vehicles, alignment, *, settings, rows,
                          "starts)")
     brakes = [None if b is None else (b, OneDBrakeSignal(coupling, first + i))
               for i, b in enumerate(shoe_brakes)]
+    specs = start.stepper.packed.model.vehicles[first:last + 1]
+    notches = [OneDNotchSignal(coupling, first + i) if spec.kind == "locomotive" else None
+               for i, spec in enumerate(specs)]
+    traction = [None if sig is None else (spec.traction, sig)
+                for spec, sig in zip(specs, notches)]
+    notches = [sig for sig in notches if sig is not None]
     speed = float(np.mean(state.v[first:last + 1]))
     consist = build_consist(vehicles, alignment, settings=settings,
                             start_s_m=float(state.x[first]), speed_mps=speed,
                             couplers=list(rows) if len(vehicles) > 1 else None,
-                            first_coupler=first + 1, brakes=brakes)
+                            first_coupler=first + 1, brakes=brakes,
+                            traction=traction if notches else None)
     settle = settings.settle_s
     h = settings.step_s
     t0_1d = state.t_s
@@ -390,7 +425,11 @@ def build_mixed_3d(start: MixedStart, vehicles, alignment, *, settings, rows,
             x = min(1.0, t_s / ramp_s) if ramp_s > 0.0 else 1.0
             w = x * x * (3.0 - 2.0 * x)
             coupling.forces_n = (w * start_forces[0], w * start_forces[1])
+            for signal in notches:
+                signal.scale = w
             return
+        for signal in notches:
+            signal.scale = 1.0
         s, v = window_state(consist)
         if offset[0] is None:
             consist.controller.enabled = False
@@ -400,9 +439,11 @@ def build_mixed_3d(start: MixedStart, vehicles, alignment, *, settings, rows,
     state_x_at_start = state.x[first:last + 1].copy()
     consist.model.add_pre_step(hook)
     if first > 0:
-        add_end_coupler(consist.model, consist.wagons[0], end="front", number=first,
+        add_end_coupler(consist.model, vehicle_end(consist.wagons[0], "front"), end="front",
+                        number=first,
                         force_n=lambda _t: coupling.forces_n[0])
     if last < start.stepper.n_vehicles - 1:
-        add_end_coupler(consist.model, consist.wagons[-1], end="rear", number=last + 1,
+        add_end_coupler(consist.model, vehicle_end(consist.wagons[-1], "rear"), end="rear",
+                        number=last + 1,
                         force_n=lambda _t: coupling.forces_n[1])
     return Mixed3d(consist=consist, coupling=coupling, offset_m=offset)

@@ -145,8 +145,7 @@ def consist_vehicles(scenario, places: Sequence[int] | None = None, *,
             continue
         if spec.kind == "locomotive" and not locomotives:
             raise InputError(f"{scenario.path} [[consist]]: vehicle {k} ({ref}) is a locomotive;"
-                             " locomotives in a mixed run's 3-D window are not driven yet "
-                             "(wagons only)")
+                             " this 3-D run does not drive locomotives (wagons only)")
         if ref not in cache:
             cache[ref] = load_mbs_vehicle(ref)
         out.append(ConsistVehicle(name=ref, wagon=cache[ref], length_m=spec.length_m))

@@ -19,8 +19,10 @@ and, given an output folder, writes ``wheels.csv``, ``metrics.json`` (with ``win
 ``limit``, ``value``, ``pass``), ``couplers_mixed.csv`` (the 1-D side's coupler forces during
 the mixed run), the plots and ``report.html`` (:mod:`trainsim3d.report.mixed_report`).
 
-Not modelled in the window (refused): locomotives in 3-D (built, :mod:`trainsim3d.mbs.
-locomotive`, but their notches are not passed from the 1-D run yet), and vehicles whose ``[brake]`` law is
+Locomotives in the window are 3-D locomotives (:mod:`trainsim3d.mbs.locomotive`) whose motors
+follow the 1-D engine's notch of that vehicle. Not modelled in the window (refused): a
+locomotive in a run with air-brake applications or ``[[faults]]`` (no brake shoes on 3-D
+locomotives; fault zones act in the 1-D kernel only), and vehicles whose ``[brake]`` law is
 not ``blocks`` (the 3-D brake shoes need the block data).
 """
 
@@ -77,6 +79,16 @@ def _shoe_brakes(scenario, places) -> list:
     out = []
     for place in places:
         spec = scenario.model.vehicles[place - 1]
+        if spec.kind == "locomotive":
+            braking = [e for e in scenario.controls if e.emergency or (e.brake or 0.0) > 0.0]
+            if braking or scenario.raw.get("faults"):
+                what = "air-brake applications" if braking else "[[faults]]"
+                raise InputError(f"{scenario.path} [window]: vehicle {place} ({spec.name}) is a "
+                                 f"locomotive and the run has {what}; 3-D locomotives have no "
+                                 "brake shoes and no fault zones (a window with a locomotive "
+                                 "takes traction and dynamic-brake runs)")
+            out.append(None)
+            continue
         b = spec.brake
         if b.law != "blocks":
             raise InputError(f"{scenario.path} [[consist]]: vehicle {place} ({spec.name}) has "
@@ -112,7 +124,7 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
                            coupler_peak_n=peaks, coupler_peak_time_s=times,
                            run_end_s=scenario.duration_s)
     places = list(window.vehicles)
-    vehicles = consist_vehicles(scenario, places)
+    vehicles = consist_vehicles(scenario, places, locomotives=True)
     shoes = _shoe_brakes(scenario, places)
     start = start_mixed(scenario.model, scenario.controls, window,
                         start_position_m=scenario.start_position_m,

@@ -469,7 +469,7 @@ class SettleDampers:
             set_point_torque(model, self._torque[k], -c * np.dot(w, t[k]) * t[k])
 
 
-def _end(vehicle, end: str):
+def vehicle_end(vehicle, end: str):
     """What a coupler, join or end force at the *end* of a vehicle attaches to: the wagon's
     handle, or the locomotive's unit at that end (:meth:`LocomotiveHandle.end`)."""
     return vehicle.end(end) if isinstance(vehicle, LocomotiveHandle) else vehicle
@@ -509,8 +509,8 @@ def _add_couplers(model: MbsModel, wagons, rows, first: int) -> list[CouplerHand
                                  "[mbs.coupler] table; 3-D couplers need it")
         spec = CouplerSpec(draft_gear_row=row, front=front.data.coupler,
                            rear=rear.data.coupler)
-        out.append(add_coupler(model, _end(front, "rear"), _end(rear, "front"), spec=spec,
-                               number=first + k))
+        out.append(add_coupler(model, vehicle_end(front, "rear"), vehicle_end(rear, "front"),
+                               spec=spec, number=first + k))
     return out
 
 
@@ -622,7 +622,7 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     for k, (front, rear) in enumerate(zip(wagons, wagons[1:]), start=1):
         if couplers is not None:
             break
-        front, rear = _end(front, "rear"), _end(rear, "front")
+        front, rear = vehicle_end(front, "rear"), vehicle_end(rear, "front")
         joins.append(add_longitudinal_join(
             model, f"join{k}", front_body=front.body,
             front_point_m=front.draft_key_point_m("rear"), rear_body=rear.body,
@@ -649,7 +649,7 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
                          natural_frequency_radps=settings.speed_control_frequency_radps,
                          damping_ratio=settings.speed_control_damping_ratio)
         controller = SpeedController(gains, target_speed_mps=speed_mps, step_s=settings.step_s)
-        lead, tail = _end(wagons[0], "front"), _end(wagons[-1], "rear")
+        lead, tail = vehicle_end(wagons[0], "front"), vehicle_end(wagons[-1], "rear")
         front = add_point_force(model, lead.body, lead.draft_key_point_m("front"))
         rear = add_point_force(model, tail.body, tail.draft_key_point_m("rear"))
         attach_speed_controller(
