@@ -43,7 +43,7 @@ from trainsim3d.units import G_MPS2
 START_KMH = 60.0
 
 
-def _run(friction: float, duration_s: float):
+def _run(friction: float, duration_s: float, notch: float = 12):
     spec = load_vehicle("hxd1")
     loco = load_mbs_vehicle("hxd1")
     settings = track3d_from_table({"settle_s": 0.5, "output_interval_s": 0.05,
@@ -52,8 +52,38 @@ def _run(friction: float, duration_s: float):
     consist = build_consist([ConsistVehicle(name="hxd1", wagon=loco, length_m=spec.length_m)],
                             load_route("level_tangent_10km"), settings=settings,
                             start_s_m=2000.0, speed_mps=START_KMH / 3.6,
-                            traction=[(spec.traction, NotchSchedule([(0.0, 12)], notches=12))])
+                            traction=[(spec.traction, NotchSchedule([(0.0, notch)], notches=12))])
     return spec, loco, consist.run(duration_s, output_interval_s=0.05)
+
+
+def _one_d(spec, loco, v0_mps: float, notch: float, duration_s: float) -> np.ndarray:
+    """The 1-D locomotive's speeds (same sampling): no running resistance, the 3-D model's
+    rotating inertia added to its mass (module docstring)."""
+    spin = loco.axles * loco.wheelset.spin_inertia_kgm2 / loco.wheelset.radius_m ** 2
+    free = dataclasses.replace(spec, mass_kg=spec.mass_kg + spin, resistance_a_n=0.0,
+                               resistance_b_ns_per_m=0.0, resistance_c_ns2_per_m2=0.0,
+                               curve_resistance_k_n_m=0.0)
+    model = TrainModel(vehicles=(free,), connections=np.zeros((0, cp.N_PARAMS)),
+                       profile=level_straight_profile())
+    res = solve(model, [ControlEvent(time_s=0.0, notches={1: notch})], duration_s=duration_s,
+                start_position_m=0.0, start_speed_mps=v0_mps, output_interval_s=0.05)
+    return np.asarray(res.speed_mps)[:, 0]
+
+
+def test_dynamic_brake_decelerates_as_the_1d_engine():
+    """Notch -12: 461 kN of electric brake (the power limit 9.6 MW / 16.7 m/s lies above it),
+    -461 / 8 x 0.625 = -36.0 kN m per axle; the speed drop within 2 % of the 1-D one (the
+    reasons of the traction test; a drop of about 3 km/h in 1.5 s)."""
+    spec, loco, h = _run(0.45, 1.5, notch=-12)
+    v3 = h["v1_speed_kmh"] / 3.6
+    for w in range(1, 9):
+        np.testing.assert_allclose(h[f"v1_ws{w}_traction_torque_kNm"][1:],
+                                   -461.0 / 8 * 0.625, rtol=1e-9)
+    v1 = _one_d(spec, loco, float(v3[0]), -12, 1.5)
+    assert v1[0] - v1[-1] > 0.8
+    assert v3[0] - v3[-1] == pytest.approx(v1[0] - v1[-1], rel=2e-2)
+    fx = sum(h[f"v1_ws{w}_creep_fx_kN"] for w in range(1, 9))
+    assert np.all(fx[h["time_s"] > 0.5] < -350.0)  # the rails hold the locomotive back
 
 
 def test_full_traction_accelerates_as_the_1d_engine():
@@ -61,14 +91,7 @@ def test_full_traction_accelerates_as_the_1d_engine():
     v3 = h["v1_speed_kmh"] / 3.6
     spin = loco.axles * loco.wheelset.spin_inertia_kgm2 / loco.wheelset.radius_m ** 2
     assert spin == pytest.approx(26051.0, rel=1e-3)
-    free = dataclasses.replace(spec, mass_kg=spec.mass_kg + spin, resistance_a_n=0.0,
-                               resistance_b_ns_per_m=0.0, resistance_c_ns2_per_m2=0.0,
-                               curve_resistance_k_n_m=0.0)
-    model = TrainModel(vehicles=(free,), connections=np.zeros((0, cp.N_PARAMS)),
-                       profile=level_straight_profile())
-    res = solve(model, [ControlEvent(time_s=0.0, notches={1: 12})], duration_s=3.0,
-                start_position_m=0.0, start_speed_mps=float(v3[0]), output_interval_s=0.05)
-    v1 = np.asarray(res.speed_mps)[:, 0]
+    v1 = _one_d(spec, loco, float(v3[0]), 12, 3.0)
     gain_1d, gain_3d = v1[-1] - v1[0], v3[-1] - v3[0]
     assert gain_1d > 5.0  # 60 -> about 83 km/h in 3 s: the power-limited part of the envelope
     # 1 %: the 3-D motors see their wheel's rim speed, (1 + creepage) times the forward speed
