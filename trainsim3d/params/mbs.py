@@ -35,7 +35,9 @@ of rail, lateral positions from the track centre line, ``x`` forward from the bo
 Checks beyond the ranges: the parts add up to the 1-D ``[vehicle] mass_kg`` within 0.5 %, the
 bogie centres equal ``[vehicle] wheelbase_m``, the wedge does not self-lock, the heights are in
 the order of the parts (axle, springs, centre plate, body), and every name in
-``representative`` is a key of the section. Tare and loaded states are separate vehicle files
+``representative`` is a key of the section. A locomotive's ``[mbs]`` (``kind = "locomotive"``)
+is another schema (:mod:`trainsim3d.params.mbs_locomotive`); this loader refuses it and
+:func:`trainsim3d.params.mbs_vehicle.load_mbs_vehicle` reads either. Tare and loaded states are separate vehicle files
 (``c80`` and ``c80_tare``) with their own 1-D sections, so a consist can name either.
 """
 
@@ -330,6 +332,10 @@ def mbs_from_table(raw_file: dict, *, where: str) -> MbsWagon:
     raw = raw_file["mbs"]
     if not isinstance(raw, dict):
         raise InputError(f"{where} [mbs]: expected a table")
+    if raw.get("kind", "wagon") != "wagon":
+        raise InputError(f"{where} [mbs]: kind = {raw['kind']!r} is not a wagon's 3-D data; "
+                         "load it with trainsim3d.params.mbs_vehicle.load_mbs_vehicle")
+    raw = {k: v for k, v in raw.items() if k != "kind"}
     valid = tuple(SECTIONS) + tuple(OPTIONAL_SECTIONS) + tuple(f.name for f in TOP)
     for key in raw:
         if key not in valid:
