@@ -126,18 +126,19 @@ def consist_vehicles(scenario, places: Sequence[int] | None = None) -> list:
         name = entry["vehicle"]
         local = Path(scenario.path).parent / name  # a path relative to the scenario file
         ref = str(local) if name.endswith(".toml") and local.is_file() else name
-        names.extend([ref] * int(entry.get("count", 1)))
+        names.extend([(ref, name)] * int(entry.get("count", 1)))
     from trainsim3d.mbs import ConsistVehicle
 
     out, cache = [], {}
-    for k, (ref, spec) in enumerate(zip(names, scenario.model.vehicles), start=1):
+    overrides = getattr(scenario, "vehicle_overrides", {})  # vehicles.NAME.mbs.* keys
+    for k, ((ref, name), spec) in enumerate(zip(names, scenario.model.vehicles), start=1):
         if places is not None and k not in places:
             continue
         if spec.kind == "locomotive":
             raise InputError(f"{scenario.path} [[consist]]: vehicle {k} ({ref}) is a locomotive;"
                              " locomotives are not built in 3-D yet (wagons only)")
         if ref not in cache:
-            cache[ref] = load_mbs_wagon(ref)
+            cache[ref] = load_mbs_wagon(ref, overrides=overrides.get(name))
         out.append(ConsistVehicle(name=ref, wagon=cache[ref], length_m=spec.length_m))
     if len(out) > 6:
         raise InputError(f"{scenario.path} [[consist]]: {len(out)} vehicles in 3-D; fidelity "

@@ -157,6 +157,7 @@ class Scenario:
     fidelity: str = "1d"
     overrides: dict = field(default_factory=dict)
     track3d: Track3dSettings | None = None
+    vehicle_overrides: dict = field(default_factory=dict)  # consist name -> {file key: value}
 
 
 @dataclass(frozen=True)
@@ -422,6 +423,8 @@ def load_scenario(path_or_name: str | Path, *,
     route_path = resolve_path(sc["route"], path)
     route = load_route(route_path, overrides=groups["route"])
     vehicles = _consist(raw, path, where, groups["vehicles"])
+    by_vehicle = vehicle_overrides_by_name([e["vehicle"] for e in raw["consist"]],
+                                           groups["vehicles"], where=where)
     br = check_table(raw.get("brakes", {"system": "pneumatic"}), BRAKES, where=f"{where} [brakes]")
     if br["system"] == "pneumatic":
         service = br["service_propagation_mps"] or DEFAULT_SERVICE_PROPAGATION_MPS
@@ -449,7 +452,8 @@ def load_scenario(path_or_name: str | Path, *,
                     duration_s=sc["duration_s"], output_interval_s=sc["output_interval_s"],
                     dt_s=sc["dt_s"], route_path=route_path, route=route,
                     window=dict(raw.get("window", {})), raw=raw, fidelity=sc["fidelity"],
-                    overrides=dict(overrides or {}), track3d=track3d)
+                    overrides=dict(overrides or {}), track3d=track3d,
+                    vehicle_overrides=by_vehicle)
 
 
 # ---- running and the results folder ------------------------------------------------------

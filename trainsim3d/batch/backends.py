@@ -1,12 +1,20 @@
 """Where the runs of a batch execute (one registry, ``BACKENDS``).
 
 * ``serial``: one after the other in the calling process;
-* ``processes``: a pool of worker processes (``concurrent.futures`` with the spawn start
-  method), one per core unless ``workers`` says otherwise;
+* ``processes``: a pool of worker processes (``concurrent.futures``), one per core unless
+  ``workers`` says otherwise, that stays up for the whole batch;
 * ``dask``: Dask distributed, on a ``LocalCluster`` of ``workers`` single-threaded worker
   processes started on 127.0.0.1, or on a running cluster whose scheduler address
   (``tcp://HOST:PORT``) is given. Workers of a remote cluster must see the output folder at the
   same path (a shared file system) and have trainsim3d installed.
+
+Local workers (the pool's and the LocalCluster's) are forked from one fork server
+(multiprocessing's ``forkserver`` start method) that has imported the run path and loaded the
+compiled kernels once (:mod:`trainsim3d.batch.preload`), so a worker's start-up costs a fork,
+not an interpreter start, the imports and numba's set-up (see :func:`worker_context`). The
+fork server is single-threaded, so forking it is safe where forking the caller (threads of a
+progress bar, a Dask client) would not be. Each worker takes the caller's environment at the
+time the pool starts (the fork server's is that of its own start).
 
 Each backend is a context manager with ``workers`` (how many runs go at once), ``imap(tasks)``
 yielding ``(task, outcome or exception)`` as runs finish, and ``cancel()`` for what has not
@@ -20,6 +28,33 @@ from collections.abc import Iterable, Iterator
 
 from trainsim3d.batch.execute import RunTask, execute_run
 from trainsim3d.errors import InputError, unknown_name_error
+
+
+PRELOAD = "trainsim3d.batch.preload"
+
+
+def worker_context(*, preload: tuple[str, ...] = ()):
+    """The multiprocessing context local workers are started with: ``forkserver`` with
+    :data:`PRELOAD` (and *preload*) imported in the server, which is started here so that its
+    warm-up overlaps the caller's set-up; ``spawn`` where there is no fork server.
+
+    The fork server is one per Python process and keeps the preload of its first start."""
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():  # pragma: no cover
+        return multiprocessing.get_context("spawn")
+    from multiprocessing import forkserver
+
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload([*preload, PRELOAD])
+    forkserver.ensure_running()
+    return context
+
+
+def adopt_environment(environ: dict) -> None:
+    """Pool initializer: the worker's environment becomes *environ* (the caller's)."""
+    os.environ.clear()
+    os.environ.update(environ)
 
 
 def cores() -> int:
@@ -57,7 +92,7 @@ class SerialBackend:
 
 
 class ProcessBackend:
-    """A spawn-started process pool, one worker per core by default.
+    """A process pool (forked from the warm fork server), one worker per core by default.
 
     When a worker process dies (killed, out of memory), the pool breaks and every run still in
     it fails with ``BrokenProcessPool``; those runs are given to a new pool, at most
@@ -77,11 +112,11 @@ class ProcessBackend:
         self.restarts = 0
 
     def _new_pool(self):
-        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        return ProcessPoolExecutor(max_workers=self.workers,
-                                   mp_context=multiprocessing.get_context("spawn"))
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=worker_context(),
+                                   initializer=adopt_environment,
+                                   initargs=(dict(os.environ),))
 
     def __enter__(self):
         self._pool = self._new_pool()
@@ -128,6 +163,7 @@ class DaskBackend:
         self.workers = workers or cores()
         self._cluster = None
         self._client = None
+        self._config = None
         self._futures: list = []
 
     def __enter__(self):
@@ -144,9 +180,15 @@ class DaskBackend:
             self.workers = sum(w.get("nthreads", 1)
                                for w in self._client.scheduler_info()["workers"].values())
         else:
+            import dask
+
+            # the nannies start their workers from the warm fork server (worker_context)
+            worker_context(preload=("distributed",))
+            self._config = dask.config.set({"distributed.worker.multiprocessing-method":
+                                            "forkserver"})
             self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                          processes=True, host="127.0.0.1",
-                                         dashboard_address=None)
+                                         dashboard_address=None, env=dict(os.environ))
             self._client = Client(self._cluster)
         return self
 
@@ -155,6 +197,8 @@ class DaskBackend:
             self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+        if self._config is not None:
+            self._config.__exit__(None, None, None)
         return False
 
     def imap(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, object]]:

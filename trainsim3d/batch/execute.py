@@ -39,6 +39,7 @@ class RunTask:
     fidelity: str = "1d"
     timeout_s: float | None = None
     run_report: bool = True
+    criteria: tuple = ()  # criteria judged on runs with 3-D vehicles (empty: all registered)
 
 
 def _inputs(task: RunTask) -> dict:
@@ -66,35 +67,86 @@ def _error_text(exc: BaseException) -> tuple[str, str]:
     return "exception", f"{type(exc).__name__}: {exc}{at}"
 
 
+def _compute_1d(task: RunTask, folder: Path, inputs: dict, cpu_before_s: float) -> None:
+    from trainsim3d.batch.adapter import run_1d
+
+    result, scalars, summary = run_1d(Path(task.scenario_path), task.overrides)
+    store.write_timeseries(folder / "timeseries.parquet", result)
+    store.write_json(folder / "inputs.json", inputs)
+    store.write_json(folder / "settings.json", result.settings)
+    store.write_json(folder / "metrics.json", {
+        "run_id": task.run_id, "status": "done", "fidelity": task.fidelity,
+        "code_version": task.code_version, "scalars": scalars,
+        "worst_tension": summary["worst_tension"],
+        "worst_compression": summary["worst_compression"],
+        "top_couplers": summary["top_couplers"], "energy_j": summary["energy_j"],
+        "wall_s": summary["wall_s"], "cpu_s": summary["cpu_s"], "steps": summary["steps"],
+        "dt_s": summary["dt_s"], **_worker(cpu_before_s)})
+    if task.run_report:
+        from trainsim3d.report.run_report import write_run_report
+
+        summary["provenance"]["git"] = task.code_version
+        store.write_json(folder / "summary.json", summary)
+        write_run_report(summary, [], folder)
+
+
+def _compute_3d(task: RunTask, folder: Path, inputs: dict, cpu_before_s: float) -> None:
+    """A run with 3-D vehicles: histories, settings, the run's metrics with the batch's
+    criteria and their maxima as scalars; with ``run_report`` the run's own folder (report,
+    plots, wheels.csv; no 3-D scene) under ``run/``."""
+    from trainsim3d.batch.adapter import run_3d
+
+    run, scalars, metrics = run_3d(Path(task.scenario_path), task.overrides,
+                                   criteria=task.criteria)
+    store.write_histories(folder / "timeseries.parquet", run.result.histories)
+    mixed = metrics.get("fidelity") == "mixed"
+    if mixed:
+        store.write_timeseries(folder / "timeseries_1d.parquet", run.result.one_d)
+    store.write_json(folder / "inputs.json", inputs)
+    store.write_json(folder / "settings.json", {
+        "track3d": metrics.get("settings"), "duration_s": metrics.get("duration_s"),
+        "settle_s": metrics.get("settle_s"), "span_s": metrics.get("span_s"),
+        "coupling": metrics.get("coupling")})
+    own = {k: v for k, v in metrics.items() if k not in ("inputs", "settings")}
+    store.write_json(folder / "metrics.json", {
+        **own, "run_id": task.run_id, "status": "done", "fidelity": task.fidelity,
+        "code_version": task.code_version, "run_code_version": metrics.get("code_version"),
+        "scalars": scalars, **_worker(cpu_before_s)})
+    if task.run_report:
+        if mixed:
+            from trainsim3d.report.mixed_report import write_mixed_run
+
+            write_mixed_run(folder / "run", run.result.histories, metrics,
+                            one_d=run.result.one_d, coupling=run.result.coupling,
+                            window=run.result.window, meshes=None, plots=True)
+        else:
+            from trainsim3d.report.run3d import write_3d_run
+
+            write_3d_run(folder / "run", run.result.histories, metrics, meshes=None,
+                         plots=True)
+
+
+def _worker(cpu_before_s: float) -> dict:
+    """Where the run was computed (pid, host) and the process's CPU time before the run
+    started (for a worker's first run: what the process spent starting up; about 0 in a
+    forked child of a time-limited run)."""
+    return {"pid": os.getpid(), "host": socket.gethostname(),
+            "worker_cpu_before_s": cpu_before_s}
+
+
 def compute_into(task: RunTask, folder: Path) -> None:
     """Compute the run and write its files into *folder* (done or failed, with manifest)."""
+    cpu_before_s = time.process_time()
     inputs = _inputs(task)
     try:
-        from trainsim3d.batch.adapter import run_1d
-
-        result, scalars, summary = run_1d(Path(task.scenario_path), task.overrides)
-        store.write_timeseries(folder / "timeseries.parquet", result)
-        store.write_json(folder / "inputs.json", inputs)
-        store.write_json(folder / "settings.json", result.settings)
-        store.write_json(folder / "metrics.json", {
-            "run_id": task.run_id, "status": "done", "fidelity": task.fidelity,
-            "code_version": task.code_version, "scalars": scalars,
-            "worst_tension": summary["worst_tension"],
-            "worst_compression": summary["worst_compression"],
-            "top_couplers": summary["top_couplers"], "energy_j": summary["energy_j"],
-            "wall_s": summary["wall_s"], "cpu_s": summary["cpu_s"], "steps": summary["steps"],
-            "dt_s": summary["dt_s"],
-            "pid": os.getpid(), "host": socket.gethostname()})
-        if task.run_report:
-            from trainsim3d.report.run_report import write_run_report
-
-            summary["provenance"]["git"] = task.code_version
-            store.write_json(folder / "summary.json", summary)
-            write_run_report(summary, [], folder)
+        if task.fidelity == "1d":
+            _compute_1d(task, folder, inputs, cpu_before_s)
+        else:
+            _compute_3d(task, folder, inputs, cpu_before_s)
         store.finish_manifest(folder, run_id=task.run_id, status="done")
     except Exception as exc:
         for path in folder.iterdir():
-            path.unlink()
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
         kind, error = _error_text(exc)
         store.write_json(folder / "failure.json", {"run_id": task.run_id, "status": "failed",
                                                    "error": error, "kind": kind})
@@ -102,8 +154,8 @@ def compute_into(task: RunTask, folder: Path) -> None:
         store.finish_manifest(folder, run_id=task.run_id, status="failed")
 
 
-def _outcome(task: RunTask, status: str, *, started: float, skipped: bool = False,
-             error: str = "") -> dict:
+def _outcome(task: RunTask, status: str, *, started: float, cpu_started: float,
+             skipped: bool = False, error: str = "") -> dict:
     if status == "failed" and not error:
         folder = store.runs_dir(Path(task.outdir)) / task.run_id
         try:
@@ -111,7 +163,8 @@ def _outcome(task: RunTask, status: str, *, started: float, skipped: bool = Fals
         except (OSError, ValueError, KeyError):
             error = "failed (no failure record)"
     return {"run_id": task.run_id, "status": status, "error": error, "skipped": skipped,
-            "wall_s": time.perf_counter() - started, "pid": os.getpid()}
+            "wall_s": time.perf_counter() - started, "cpu_s": time.process_time() - cpu_started,
+            "pid": os.getpid()}
 
 
 _WARM = False
@@ -121,7 +174,7 @@ def _warm_up(task: RunTask) -> None:
     """Once per process: solve the run's scenario over one output interval in this process
     (errors ignored: the real run reports them)."""
     global _WARM
-    if _WARM:
+    if _WARM or task.fidelity != "1d":  # 3-D runs: no compiled 1-D kernels to share
         return
     _WARM = True
     from trainsim3d.batch.adapter import run_1d
@@ -165,12 +218,13 @@ def _in_child(task: RunTask, folder: Path, limit_s: float) -> tuple[str, str] | 
 
 def execute_run(task: RunTask) -> dict:
     """Run one task unless its folder is already whole; return a small outcome dict
-    (run_id, status "done"/"failed", error, skipped, wall_s, pid)."""
-    started = time.perf_counter()
+    (run_id, status "done"/"failed", error, skipped, wall_s, cpu_s: this process's CPU time
+    for it (without a forked child's), pid)."""
+    started, cpu_started = time.perf_counter(), time.process_time()
     outdir = Path(task.outdir)
     status = store.run_status(outdir, task.run_id)
     if status == "done":
-        return _outcome(task, "done", started=started, skipped=True)
+        return _outcome(task, "done", started=started, cpu_started=cpu_started, skipped=True)
     tmp = store.new_tmp_dir(outdir, task.run_id)
     if task.timeout_s is None:
         compute_into(task, tmp)
@@ -181,8 +235,8 @@ def execute_run(task: RunTask) -> dict:
             kind, error = failure
             status = store.write_failure(outdir, task.run_id, error=error, kind=kind,
                                          inputs=_inputs(task))
-            return _outcome(task, status, started=started, error=error if status != "done"
-                            else "")
+            return _outcome(task, status, started=started, cpu_started=cpu_started,
+                            error=error if status != "done" else "")
     status = store.commit(tmp, outdir, run_id=task.run_id)
-    return _outcome(task, status, started=started)
+    return _outcome(task, status, started=started, cpu_started=cpu_started)
 

@@ -29,6 +29,7 @@ class BatchOutcome:
     statistics: list | None = None
     wall_s: float = 0.0
     done: int = 0  # runs of the batch whose folder is whole and done at the end
+    results: list = field(default_factory=list)  # the workers' outcome dicts, as they came
 
 
 def _tasks(spec: BatchSpec, runs: list[RunSpec], outdir: Path, *, timeout_s: float | None,
@@ -37,14 +38,15 @@ def _tasks(spec: BatchSpec, runs: list[RunSpec], outdir: Path, *, timeout_s: flo
     return [RunTask(run_id=r.run_id, outdir=str(outdir), scenario_path=str(spec.scenario_path),
                     overrides=r.overrides, varied=r.varied, index=r.index, sample=r.sample,
                     code_version=version, fidelity=spec.fidelity, timeout_s=timeout_s,
-                    run_report=run_report) for r in runs]
+                    run_report=run_report, criteria=spec.criteria) for r in runs]
 
 
 def _write_batch_json(spec: BatchSpec, runs: list[RunSpec], outdir: Path) -> None:
     store.write_json(outdir / "batch.json", {
         "batch_file": str(spec.path), "name": spec.name, "source": spec.source,
         "description": spec.description, "scenario": str(spec.scenario_path),
-        "fidelity": spec.fidelity, "code_version": code_version(), "fixed": spec.fixed,
+        "fidelity": spec.fidelity, "criteria": list(spec.criteria),
+        "code_version": code_version(), "fixed": spec.fixed,
         "varied_keys": spec.varied_keys, "sampled_keys": list(spec.samples),
         "limits": [vars(limit) for limit in spec.limits], "statistics": spec.statistics,
         "runs": [{"run_id": r.run_id, "index": r.index, "sample": r.sample, "varied": r.varied}
@@ -96,6 +98,7 @@ def _execute(backend, tasks: list[RunTask], outdir: Path, outcome: BatchOutcome,
                                                  "code_version": task.code_version})
             result = {"run_id": task.run_id, "status": status, "error": error}
         outcome.computed += 1
+        outcome.results.append(result)
         if result["status"] != "done":
             outcome.failed.append((task.run_id, result["error"]))
         progress.update(result["status"])

@@ -4,9 +4,12 @@ Layout::
 
     [meta]        name, source, description
     [batch]       scenario (a name in scenarios/ or a path relative to the batch file),
-                  fidelity ("1d"; "3d" and "mixed" are refused until those runs exist),
+                  fidelity ("1d", "3d": every vehicle 3-D, "mixed": a 3-D window in the
+                  1-D train; default: the base scenario's own; a fidelity other than the
+                  scenario's is set on every run as the override scenario.fidelity),
                   timeout_s (optional per-run limit), criteria (names registered in
-                  trainsim3d.metrics.criteria: their limits join [[limits]])
+                  trainsim3d.metrics.criteria: their limits join [[limits]], and runs with
+                  3-D vehicles are judged by them, by every registered one if none is named)
     [fixed]       "dotted.key" = value: overrides applied to every run
     [vary]        "dotted.key" = [v1, v2, ...] or {start, stop, step} or {start, stop, num}:
                   the full factorial of all entries
@@ -52,7 +55,7 @@ FIDELITIES = ("1d", "3d", "mixed")
 META = (Field("name", "str"), Field("source", "str", required=False, default=""),
         Field("description", "str", required=False, default=""))
 BATCH = (Field("scenario", "str"),
-         Field("fidelity", "str", required=False, default="1d", choices=FIDELITIES),
+         Field("fidelity", "str", required=False, default=None, choices=FIDELITIES),
          Field("timeout_s", required=False, default=None, min=0.0, min_inclusive=False),
          Field("criteria", "any", required=False, default=()))
 STATISTICS = (Field("confidence", required=False, default=0.95, min=0.5, max=0.9999),
@@ -109,6 +112,7 @@ class BatchSpec:
     statistics: dict | None
     limits: tuple = ()
     raw: dict = field(default_factory=dict)
+    criteria: tuple = ()
 
     @property
     def varied_keys(self) -> list[str]:
@@ -217,6 +221,33 @@ def _axis_values(key: str, value, where: str) -> list:
     raise InputError(f"{where} '{key}': expected a list or a range table, got {value!r}")
 
 
+def scenario_fidelity(scenario_path: Path) -> str:
+    """The fidelity a scenario file runs at by itself: its ``[scenario] fidelity``, else
+    "mixed" with a ``[window]``, else "1d" (the scenario loader's rule)."""
+    raw = read_toml(scenario_path)
+    own = raw.get("scenario", {}).get("fidelity") if isinstance(raw.get("scenario"), dict) \
+        else None
+    return own if isinstance(own, str) else ("mixed" if "window" in raw else "1d")
+
+
+def _fidelity(asked: str | None, scenario_path: Path, fixed: dict, varied: list[str], *,
+              where: str) -> str:
+    """The batch's fidelity; a fidelity other than the scenario's becomes the override
+    ``scenario.fidelity`` in *fixed* (so it is part of every run's inputs and id)."""
+    if "scenario.fidelity" in varied:
+        raise InputError(f"{where}: 'scenario.fidelity' cannot be varied (one fidelity per "
+                         "batch: set [batch] fidelity)")
+    own = fixed.get("scenario.fidelity", scenario_fidelity(scenario_path))
+    if asked is None:
+        return own
+    if "scenario.fidelity" in fixed and fixed["scenario.fidelity"] != asked:
+        raise InputError(f"{where}: [batch] fidelity '{asked}' and [fixed] 'scenario.fidelity'"
+                         f" = {fixed['scenario.fidelity']!r} disagree")
+    if asked != own:
+        fixed["scenario.fidelity"] = asked
+    return asked
+
+
 def find_batch_file(name_or_path: str | Path) -> Path:
     path = Path(name_or_path)
     if path.is_file():
@@ -241,10 +272,6 @@ def load_batch(name_or_path: str | Path) -> BatchSpec:
             raise InputError(f"{where}: missing section [{key}] (is this a batch file?)")
     meta = check_table(raw["meta"], META, where=f"{where} [meta]")
     batch = check_table(raw["batch"], BATCH, where=f"{where} [batch]")
-    if batch["fidelity"] != "1d":
-        raise InputError(f"{where} [batch] fidelity: '{batch['fidelity']}' runs need the 3-D "
-                         "vehicles and the mixed 1-D/3-D model, which are not built yet; only "
-                         "'1d' batches run today")
     scenario_path = (path.parent / batch["scenario"])
     if not scenario_path.is_file():
         scenario_path = adapter.find_scenario(batch["scenario"], where=f"{where} [batch] "
@@ -277,6 +304,7 @@ def load_batch(name_or_path: str | Path) -> BatchSpec:
     elif count is not None or seed is not None:
         raise InputError(f"{where} [sample]: count/seed given but no distribution to sample")
     keys = [k for axis_keys, _ in grid for k in axis_keys] + list(samples)
+    batch["fidelity"] = _fidelity(batch["fidelity"], scenario_path, fixed, keys, where=where)
     for key in keys:
         if keys.count(key) > 1:
             raise InputError(f"{where}: '{key}' is varied in more than one place")
@@ -301,7 +329,8 @@ def load_batch(name_or_path: str | Path) -> BatchSpec:
                      description=meta["description"], scenario_path=scenario_path,
                      fidelity=batch["fidelity"], timeout_s=batch["timeout_s"], fixed=fixed,
                      grid=tuple(grid), samples=samples, sample_count=count or 0,
-                     sample_seed=seed or 0, statistics=statistics, limits=limits, raw=raw)
+                     sample_seed=seed or 0, statistics=statistics, limits=limits, raw=raw,
+                     criteria=tuple(batch["criteria"]))
     if spec.size() > 1_000_000:
         raise InputError(f"{where}: {spec.size()} runs; at most 1000000")
     return spec

@@ -24,7 +24,6 @@ CLOPPER_PEARSON_1934
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats as sps
 
 from trainsim3d.errors import InputError
 
@@ -35,6 +34,8 @@ def clopper_pearson(k: int, n: int, *, confidence: float = 0.95) -> tuple[float,
         raise InputError(f"clopper_pearson: expected 0 <= k <= n and n >= 1, got k={k}, n={n}")
     if not 0.0 < confidence < 1.0:
         raise InputError(f"clopper_pearson: confidence must be in (0, 1), got {confidence}")
+    from scipy import stats as sps  # here, not at import: batch workers never need it
+
     alpha = 1.0 - confidence
     lower = 0.0 if k == 0 else float(sps.beta.ppf(alpha / 2.0, k, n - k + 1))
     upper = 1.0 if k == n else float(sps.beta.ppf(1.0 - alpha / 2.0, k + 1, n - k))
@@ -70,6 +71,8 @@ def interval_narrow_enough(estimate: dict, *, target_width: float | None) -> boo
 def exact_coverage(probability: float, n: int, *, confidence: float = 0.95) -> float:
     """Probability that the Clopper-Pearson interval from n runs contains *probability*:
     sum over k of the binomial pmf of k for which lower(k) <= p <= upper(k)."""
+    from scipy import stats as sps
+
     ks = np.arange(n + 1)
     covered = np.array([lo <= probability <= hi for lo, hi in
                         (clopper_pearson(int(k), n, confidence=confidence) for k in ks)])

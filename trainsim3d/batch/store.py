@@ -8,11 +8,15 @@ Layout of ``OUTDIR``::
         inputs.json            base scenario, overrides, resolved inputs, varied values
         settings.json          solver settings (step, output interval, duration)
         metrics.json           status "done", fidelity, code version, "scalars" (the index
-                               columns), worst couplers; 3-D and mixed runs add their maxima
-                               to "scalars" and join the same index
-        timeseries.parquet     time histories (t_s, per-vehicle speed and position, per-coupler
-                               force)
-        report.html            the run's own report
+                               columns), worst couplers (1-D); runs with 3-D vehicles: the
+                               run's own metrics ("wheels" per-wheel maxima, "criteria"
+                               verdicts, "window" of a mixed run, settings) and as "scalars"
+                               their maxima (trainsim3d.batch.adapter.maxima_3d)
+        timeseries.parquet     time histories: 1-D runs t_s, per-vehicle speed and position,
+                               per-coupler force; 3-D and mixed runs the 3-D histories (the
+                               wheels.csv columns: time_s, distance_m, wheel forces, ...)
+        timeseries_1d.parquet  mixed runs: the 1-D pass over the whole train
+        report.html            the run's own report (3-D and mixed: run/report.html)
         manifest.json          written last: every file and its size
     runs/<run_id>/ (failed)    failure.json (status "failed", error, kind) and manifest.json
 
@@ -70,8 +74,10 @@ def read_json(path: Path):
 
 
 def finish_manifest(folder: Path, *, run_id: str, status: str) -> None:
-    """Write the manifest (last): every other file of the folder and its size."""
-    files = {p.name: p.stat().st_size for p in sorted(folder.iterdir()) if p.name != MANIFEST}
+    """Write the manifest (last): every other file of the folder (and of its subfolders, by
+    relative path) and its size."""
+    files = {p.relative_to(folder).as_posix(): p.stat().st_size
+             for p in sorted(folder.rglob("*")) if p.is_file() and p.name != MANIFEST}
     write_json(folder / MANIFEST, {"run_id": run_id, "status": status, "files": files})
 
 
@@ -237,9 +243,19 @@ def write_timeseries(path: Path, result) -> None:
     pq.write_table(pa.table(columns), path)
 
 
-def read_timeseries(folder: Path) -> dict:
-    """Columns of a run's ``timeseries.parquet`` as numpy arrays."""
+def write_histories(path: Path, histories) -> None:
+    """Time histories of a 3-D or mixed run (name -> 1-D array, one length) as Parquet."""
+    import numpy as np
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pq.read_table(Path(folder) / "timeseries.parquet")
+    pq.write_table(pa.table({name: np.asarray(values) for name, values in histories.items()}),
+                   path)
+
+
+def read_timeseries(folder: Path, name: str = "timeseries.parquet") -> dict:
+    """Columns of a run's ``timeseries.parquet`` (or another Parquet file) as numpy arrays."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(Path(folder) / name)
     return {name: table.column(name).to_numpy() for name in table.column_names}

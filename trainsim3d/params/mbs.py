@@ -42,6 +42,7 @@ the order of the parts (axle, springs, centre plate, body), and every name in
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -426,9 +427,13 @@ def _check_consistency(w: MbsWagon, raw_file: dict, where: str) -> None:
                          f"differs from [vehicle] wheelbase_m = {veh['wheelbase_m']} m")
 
 
-def load_mbs_wagon(name_or_path: str | Path) -> MbsWagon:
+def load_mbs_wagon(name_or_path: str | Path, *,
+                   overrides: Mapping[str, object] | None = None) -> MbsWagon:
     """Read and validate the ``[mbs]`` section of a vehicle file (name or path, resolved as the
-    1-D loader resolves it)."""
+    1-D loader resolves it); *overrides* maps dotted keys of the file (``mbs.body.mass_kg``)
+    to values set before validation, as for the 1-D loader."""
+    from trainsim3d.params.overrides import apply_overrides
     from trainsim3d.params.vehicles import find_vehicle_file  # one resolver for vehicle names
     path = find_vehicle_file(name_or_path)
-    return mbs_from_table(read_toml(path), where=str(path))
+    raw = apply_overrides(read_toml(path), overrides, where=str(path))
+    return mbs_from_table(raw, where=str(path))

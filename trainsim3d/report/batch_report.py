@@ -46,6 +46,29 @@ def metric_columns(rows: list[dict], varied: list[str]) -> list[str]:
     return [k for k in names if any(_is_number(r.get(k)) for r in rows)]
 
 
+def flag_columns(rows: list[dict], varied: list[str]) -> list[str]:
+    """True/False columns (criteria verdicts ``pass.<name>``, ``wheel_lifted``): shown in the
+    runs table, not plotted."""
+    names: list[str] = []
+    for row in rows:
+        names += [k for k in row if k not in names and k not in BASE and k not in varied]
+    return [k for k in names if any(isinstance(r.get(k), bool) for r in rows)
+            and all(r.get(k) is None or isinstance(r.get(k), bool) for r in rows)]
+
+
+def _flag(value) -> str:
+    return "" if not isinstance(value, bool) else ("yes" if value else "no")
+
+
+def run_report_link(out: Path, run_id: str) -> str | None:
+    """The run's own report relative to *out*: ``runs/<id>/report.html`` (1-D runs) or
+    ``runs/<id>/run/report.html`` (runs with 3-D vehicles), None if it has none."""
+    for rel in (f"runs/{run_id}/report.html", f"runs/{run_id}/run/report.html"):
+        if (out / rel).is_file():
+            return rel
+    return None
+
+
 def _x_positions(values: list) -> tuple[list[float], list[str] | None]:
     if all(_is_number(v) for v in values):
         return [float(v) for v in values], None
@@ -136,6 +159,7 @@ def write_batch_report(outdir: str | Path, *, batch: dict, rows: list[dict],
     plots_dir.mkdir(exist_ok=True)
     varied = [k for k in batch.get("varied_keys", []) if any(k in r for r in rows)]
     metrics = metric_columns(rows, varied)
+    flags = flag_columns(rows, varied)
     limits = batch.get("limits", [])
     images = []
     for metric in metrics:
@@ -150,11 +174,12 @@ def write_batch_report(outdir: str | Path, *, batch: dict, rows: list[dict],
                                           else f"{float(r[k]):020.6f}" for k in varied])
     param_rows = []
     for r in ordered:
-        report = out / "runs" / r["run_id"] / "report.html"
-        link = (f'<a href="runs/{html.escape(r["run_id"])}/report.html">{html.escape(r["run_id"])}'
-                "</a>" if report.is_file() else html.escape(r["run_id"]))
+        rel = run_report_link(out, r["run_id"])
+        link = (f'<a href="{html.escape(rel)}">{html.escape(r["run_id"])}</a>' if rel
+                else html.escape(r["run_id"]))
         param_rows.append([link, html.escape(r.get("status", ""))]
                           + [html.escape(_fmt(r.get(k))) for k in varied + metrics]
+                          + [html.escape(_flag(r.get(k))) for k in flags]
                           + [html.escape(r.get("error") or "")])
     stats_html = ""
     if statistics:
@@ -179,6 +204,11 @@ def write_batch_report(outdir: str | Path, *, batch: dict, rows: list[dict],
     figures = "".join(f'<figure><img src="{html.escape(src)}" alt="{html.escape(m)} vs '
                       f'{html.escape(x)}"><figcaption>{html.escape(m)} against '
                       f"{html.escape(x)}</figcaption></figure>" for m, x, src in images)
+    verdict_note = ("<p>pass.&lt;criterion&gt;: every limit of that criterion judged on the "
+                    "run's 3-D wheels holds (yes) or one is exceeded (no); empty: none could "
+                    "be judged. Limits marked recalled in the table above are indications, "
+                    "not certifications.</p>" if any(f.startswith("pass.") for f in flags)
+                    else "")
     title = html.escape(batch.get("name", "batch"))
     page = f"""<html><head><meta charset="utf-8"><title>{title}</title>
 <style>body{{font-family:sans-serif;max-width:1300px}} td,th{{padding:2px 6px;font-size:12px}}
@@ -193,7 +223,8 @@ code {html.escape(str(batch.get("code_version", "")))}.</p>
 <h2>Limits</h2>{limit_html}
 {stats_html}
 <h2>Plots</h2>{figures or "<p>No varied parameter or no finished run to plot.</p>"}
-<h2>Runs</h2>{_table(["run", "status", *varied, *metrics, "error"], param_rows)}
+<h2>Runs</h2>{verdict_note}{_table(["run", "status", *varied, *metrics, *flags, "error"],
+                                  param_rows)}
 </body></html>
 """
     path = out / "report.html"

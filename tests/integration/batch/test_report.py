@@ -24,19 +24,24 @@ def _chromium() -> str | None:
     return None
 
 
-def test_every_shipped_batch_file_expands_or_is_refused_clearly():
+def test_every_shipped_batch_file_expands_and_every_run_loads():
+    from trainsim3d.scenario import load_scenario
+
     files = [p for p in sorted((ROOT / "scenarios").glob("*.toml"))
              if "\n[batch]" in "\n" + p.read_text()]
-    assert any(p.name == "batch_smoke.toml" for p in files)
+    assert {"batch_smoke.toml", "batch_curving_traction_ratio.toml",
+            "batch_c70_derailment_statistics.toml"} <= {p.name for p in files}
+    fidelities = set()
     for path in files:
-        if 'fidelity = "1d"' in path.read_text():
-            runs = load_batch(path).runs()
-            assert runs and len({r.run_id for r in runs}) == len(runs), path
-        else:
-            from trainsim3d.errors import InputError
-
-            with pytest.raises(InputError, match="not built yet"):
-                load_batch(path)
+        spec = load_batch(path)
+        runs = spec.runs()
+        assert runs and len({r.run_id for r in runs}) == len(runs), path
+        fidelities.add(spec.fidelity)
+        # the scenario loader accepts the first and the last run (keys, route length, fidelity)
+        for run in (runs[0], runs[-1]):
+            assert load_scenario(spec.scenario_path, overrides=run.overrides).fidelity \
+                == spec.fidelity, path
+    assert fidelities == {"1d", "3d", "mixed"}
 
 
 def test_smoke_batch_report_renders_in_headless_chromium(tmp_path):

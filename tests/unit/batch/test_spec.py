@@ -106,11 +106,32 @@ def test_bad_batch_files_name_file_and_key(tmp_path, body, message):
     assert message in text and str(path) in text and "\n" not in text
 
 
-def test_three_d_fidelity_is_refused_until_it_exists(tmp_path):
-    path = _batch(tmp_path, "").read_text().replace("[batch]\n", '[batch]\nfidelity = "3d"\n')
-    (tmp_path / "x.toml").write_text(path)
-    with pytest.raises(InputError, match="fidelity: '3d' runs need the 3-D vehicles"):
+def test_a_fidelity_other_than_the_scenarios_is_an_override_of_every_run(tmp_path):
+    base = _batch(tmp_path, "")
+    one_d = load_batch(base)
+    assert one_d.fidelity == "1d" and "scenario.fidelity" not in one_d.fixed
+    (tmp_path / "x.toml").write_text(base.read_text().replace("[batch]\n",
+                                                              '[batch]\nfidelity = "3d"\n'))
+    three_d = load_batch(tmp_path / "x.toml")
+    assert three_d.fidelity == "3d"
+    runs = three_d.runs()
+    assert all(r.overrides["scenario.fidelity"] == "3d" for r in runs)
+    # the fidelity is part of the inputs: other run ids than the 1-D batch's
+    assert not {r.run_id for r in runs} & {r.run_id for r in one_d.runs()}
+
+
+@pytest.mark.parametrize("fidelity,tables,message", [
+    ('fidelity = "3d"\n', '[fixed]\n"scenario.fidelity" = "mixed"\n',
+     "[batch] fidelity '3d' and [fixed] 'scenario.fidelity' = 'mixed' disagree"),
+    ("", '[zip]\n"scenario.fidelity" = ["1d", "3d"]\n"scenario.dt_s" = [0.01, 0.02]\n',
+     "'scenario.fidelity' cannot be varied"),
+])
+def test_fidelity_conflicts_are_refused(tmp_path, fidelity, tables, message):
+    text = _batch(tmp_path, tables).read_text().replace("[batch]\n", f"[batch]\n{fidelity}")
+    (tmp_path / "x.toml").write_text(text)
+    with pytest.raises(InputError) as info:
         load_batch(tmp_path / "x.toml")
+    assert message in str(info.value)
 
 
 def test_criteria_give_limits_with_their_source(tmp_path):
