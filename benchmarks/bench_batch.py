@@ -1,21 +1,34 @@
 """Throughput of a batch of 1-D runs: serial vs process pool vs Dask LocalCluster.
 
-    .venv/bin/python benchmarks/bench_batch.py [--runs 16] [--duration-s 1200] [--workers 2]
+    .venv/bin/python benchmarks/bench_batch.py [--runs 16] [--duration-s 500] [--wagons 60]
+                                               [--workers 2] [--backends serial,processes,dask]
 
-Each run is the short braking scenario (HXD2 + 6 C80) over ``duration_s`` simulated seconds,
-with a different start speed. Every backend computes the same runs into a fresh store (time
-histories, metrics, run report). The table gives the wall time, the speed-up over serial, the
-backend's start-up (a batch of one 1 s run per worker: spawn, imports, kernel cache load, run,
-shut-down), the mean wall and CPU time of a
-solve measured inside the runs (on a loaded machine the in-run wall time exceeds the CPU time:
-the runs wait for a core), and the per-run overhead of the backend: wall time x workers / runs
-minus the mean in-run wall time (start-up, transfer, store writes, report). Targets on 2 idle
-cores: >= 1.8x serial with processes, >= 1.6x with Dask.
+Each run is the short braking scenario with an HXD2 and ``wagons`` C80 (61 vehicles by default)
+over ``duration_s`` simulated seconds, with a different start speed (40, 41, ... km/h); the
+service application at 1 s stops the train within a minute, the solver steps on to the end.
+Every backend computes the same runs into a fresh store (time histories, metrics, run report).
+
+Printed per backend: the wall time, the speed-up over serial, the start-up (a batch of one 1 s
+run per worker: pool or cluster start, run, shut-down; for the first pool of the process this
+includes starting the fork server, which imports the run path and loads the compiled kernels
+once, trainsim3d.batch.preload; with dask among the backends it is started first with Dask's
+preload too, as `trainsim3d batch --backend dask` starts it), and the CPU-time accounting, which does not depend on the
+machine's load: the solve's CPU per run (inside the run), the worker's CPU per run (solve, store
+writes, run report), each worker's CPU before its first run (its start-up), the calling
+process's CPU, and the speed-up the CPU times predict on idle cores:
+
+    serial CPU of the batch / ((workers' CPU + the caller's CPU) / workers)
+
+(the caller's CPU counted as if it took a core's time from the workers: a lower bound). The
+per-run overhead of a backend is its worker CPU per run minus the serial CPU per run, plus its
+workers' start-up CPU spread over the runs. Targets on 2 idle cores: >= 1.8x serial with
+processes, >= 1.6x with Dask.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -24,10 +37,13 @@ from pathlib import Path
 from trainsim3d.batch import load_batch, run_batch, store
 
 ROOT = Path(__file__).resolve().parents[1]
+DEFAULTS = {"runs": 16, "duration_s": 500.0, "wagons": 60, "workers": 2}
+BACKENDS = ("serial", "processes", "dask")
 
 
-def _batch_file(folder: Path, runs: int, duration_s: float) -> Path:
-    path = folder / "bench.toml"
+def batch_file(folder: Path, *, runs: int, duration_s: float, wagons: int) -> Path:
+    """The benchmark's batch file in *folder*: ``runs`` start speeds from 40 km/h up."""
+    path = folder / f"bench-{runs}-{duration_s:g}-{wagons}.toml"
     path.write_text(f"""[meta]
 name = "bench"
 [batch]
@@ -35,56 +51,99 @@ scenario = "{ROOT / 'scenarios' / 'short_braking_7.toml'}"
 [fixed]
 "scenario.duration_s" = {duration_s}
 "scenario.output_interval_s" = 0.5
+"consist.2.count" = {wagons}
 [vary]
 "scenario.start_speed_kmh" = {{start = 40.0, stop = {40.0 + runs - 1}, step = 1.0}}
 """)
     return path
 
 
-def _startup_s(folder: Path, backend: str, workers: int) -> float:
-    """Wall time of a batch of ``workers`` runs of 1 s simulated: start the workers (spawn,
-    imports, compiled-kernel cache load), run, stop."""
-    spec = load_batch(_batch_file(folder, workers, 1.0))
+def _startup_s(folder: Path, backend: str, workers: int, wagons: int) -> float:
+    """Wall time of a batch of ``workers`` runs of 1 s simulated: start the workers, run,
+    stop."""
+    spec = load_batch(batch_file(folder, runs=workers, duration_s=1.0, wagons=wagons))
     started = time.perf_counter()
     run_batch(spec, folder / f"startup-{backend}", backend=backend, workers=workers,
               progress=False)
     return time.perf_counter() - started
 
 
-def main() -> None:
+def measure(spec, out: Path, backend: str, workers: int) -> dict:
+    """Run the batch on *backend*; wall time and the CPU-time accounting (module docstring)."""
+    started, cpu_started = time.perf_counter(), time.process_time()
+    outcome = run_batch(spec, out, backend=backend, workers=workers, progress=False)
+    wall, caller_cpu = time.perf_counter() - started, time.process_time() - cpu_started
+    assert outcome.computed == spec.size() and not outcome.failed, outcome.failed
+    metrics = {p.name: store.read_json(p / "metrics.json") for p in store.runs_dir(out).iterdir()}
+    per_worker: dict[int, dict] = {}
+    for result in outcome.results:
+        m = metrics[result["run_id"]]
+        w = per_worker.setdefault(result["pid"], {"start": m["worker_cpu_before_s"], "end": 0.0})
+        w["start"] = min(w["start"], m["worker_cpu_before_s"])
+        w["end"] = max(w["end"], m["worker_cpu_before_s"] + result["cpu_s"])
+    runs = len(outcome.results)
+    if backend == "serial":  # runs in the caller: its CPU is the batch's
+        worker_cpu, startup_cpu = caller_cpu, 0.0
+    else:
+        worker_cpu = sum(w["end"] for w in per_worker.values())
+        startup_cpu = sum(w["start"] for w in per_worker.values())
+    return {"backend": backend, "workers": workers, "wall_s": wall, "caller_cpu_s": caller_cpu,
+            "solve_cpu_s": statistics.mean(m["cpu_s"] for m in metrics.values()),
+            "run_cpu_s": statistics.mean(r["cpu_s"] for r in outcome.results),
+            "worker_cpu_s": worker_cpu, "startup_cpu_s": startup_cpu,
+            "startup_cpu_per_worker_s": startup_cpu / max(len(per_worker), 1),
+            "worker_processes": len(per_worker), "runs": runs}
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=16)
-    parser.add_argument("--duration-s", type=float, default=1200.0)
-    parser.add_argument("--workers", type=int, default=2)
-    args = parser.parse_args()
+    parser.add_argument("--runs", type=int, default=DEFAULTS["runs"])
+    parser.add_argument("--duration-s", type=float, default=DEFAULTS["duration_s"])
+    parser.add_argument("--wagons", type=int, default=DEFAULTS["wagons"])
+    parser.add_argument("--workers", type=int, default=DEFAULTS["workers"])
+    parser.add_argument("--backends", default=",".join(BACKENDS),
+                        help="comma-separated, serial first (the reference)")
+    args = parser.parse_args(argv)
+    backends = args.backends.split(",")
+    if backends[0] != "serial" or not set(backends) <= set(BACKENDS):
+        parser.error(f"--backends: serial first, then any of {', '.join(BACKENDS[1:])}")
+    if "dask" in backends:  # the fork server as `trainsim3d batch --backend dask` starts it
+        from trainsim3d.batch.backends import worker_context
+
+        worker_context(preload=("distributed",))
     with tempfile.TemporaryDirectory() as tmp:
-        spec = load_batch(_batch_file(Path(tmp), args.runs, args.duration_s))
+        spec = load_batch(batch_file(Path(tmp), runs=args.runs, duration_s=args.duration_s,
+                                     wagons=args.wagons))
         warm = Path(tmp) / "warm"  # compile / load the numba cache once before timing
         run_batch(spec, warm, backend="serial", progress=False)
         rows = []
-        for backend in ("serial", "processes", "dask"):
+        for backend in backends:
             workers = 1 if backend == "serial" else args.workers
-            startup = _startup_s(Path(tmp), backend, workers)
-            out = Path(tmp) / backend
-            started = time.perf_counter()
-            outcome = run_batch(spec, out, backend=backend, workers=workers, progress=False)
-            wall = time.perf_counter() - started
-            assert outcome.computed == args.runs and not outcome.failed, outcome.failed
-            metrics = [store.read_json(p / "metrics.json") for p in store.runs_dir(out).iterdir()]
-            solve_s = statistics.mean(m["wall_s"] for m in metrics)
-            cpu_s = statistics.mean(m["cpu_s"] for m in metrics)
-            rows.append((backend, workers, wall, startup, solve_s, cpu_s,
-                         (wall * workers / args.runs - solve_s) * 1e3))
-    serial_wall = rows[0][2]
-    load = Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else "?"
-    print(f"{args.runs} runs of {args.duration_s:g} s simulated (HXD2 + 6 C80); load average "
-          f"at the end {load}")
-    print(f"{'backend':<10} {'workers':>7} {'wall s':>8} {'runs/s':>7} {'speed-up':>9} "
-          f"{'start-up s':>10} {'solve wall s':>12} {'solve cpu s':>11} {'overhead ms/run':>16}")
-    for backend, workers, wall, startup, solve_s, cpu_s, overhead in rows:
-        print(f"{backend:<10} {workers:>7} {wall:>8.2f} {args.runs / wall:>7.2f} "
-              f"{serial_wall / wall:>8.2f}x {startup:>10.2f} {solve_s:>12.3f} {cpu_s:>11.3f} "
-              f"{overhead:>16.0f}")
+            startup = _startup_s(Path(tmp), backend, workers, args.wagons)
+            row = measure(spec, Path(tmp) / backend, backend, workers)
+            row["startup_wall_s"] = startup
+            rows.append(row)
+    serial = rows[0]
+    serial_cpu_per_run = serial["worker_cpu_s"] / serial["runs"]
+    load = os.getloadavg()
+    print(f"{args.runs} runs of {args.duration_s:g} s simulated (HXD2 + {args.wagons} C80), "
+          f"{args.workers} workers, {len(os.sched_getaffinity(0))} cores; load average "
+          f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1, 5, 15 min) at the end")
+    print(f"{'backend':<10} {'wall s':>7} {'speed-up':>8} {'start-up s':>10} "
+          f"{'solve cpu/run':>13} {'worker cpu/run':>14} {'start cpu/worker':>16} "
+          f"{'caller cpu s':>12} {'overhead cpu/run':>16} {'idle speed-up':>13}")
+    for r in rows:
+        per_run = (r["worker_cpu_s"] - r["startup_cpu_s"]) / r["runs"]
+        overhead = per_run - serial_cpu_per_run + r["startup_cpu_s"] / r["runs"]
+        caller = r["caller_cpu_s"] if r["backend"] != "serial" else 0.0
+        idle = serial["worker_cpu_s"] / ((r["worker_cpu_s"] + caller) / r["workers"])
+        r.update(speed_up=serial["wall_s"] / r["wall_s"], idle_speed_up=idle,
+                 overhead_cpu_per_run_s=overhead)
+        print(f"{r['backend']:<10} {r['wall_s']:>7.2f} {r['speed_up']:>7.2f}x "
+              f"{r['startup_wall_s']:>10.2f} {r['solve_cpu_s']:>13.3f} {per_run:>14.3f} "
+              f"{r['startup_cpu_per_worker_s']:>16.3f} {r['caller_cpu_s']:>12.2f} "
+              f"{overhead:>16.3f} {idle:>12.2f}x")
+    return rows
 
 
 if __name__ == "__main__":

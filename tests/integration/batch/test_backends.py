@@ -97,3 +97,23 @@ def test_dask_scheduler_and_worker_processes(twenty, tmp_path):
             if proc is not None:
                 _stop(proc)
     assert scheduler.poll() is not None and worker.poll() is not None
+
+
+def test_pool_workers_start_warm_from_the_fork_server(tmp_path):
+    """A pool worker is forked from the fork server that imported the run path and loaded the
+    compiled kernels: its CPU time before its first run is a fraction of what a spawned
+    interpreter spent on imports and numba's set-up (about 2 CPU s, measured before)."""
+    spec = load_batch(write_batch(tmp_path / "b.toml", vary='"scenario.start_speed_kmh" = '
+                                  '[40.0, 50.0, 60.0, 70.0]',
+                                  fixed='"scenario.duration_s" = 2.0'))
+    out = tmp_path / "out"
+    outcome = run_batch(spec, out, backend="processes", workers=2, progress=False,
+                        run_report=False)
+    assert outcome.done == 4
+    metrics = [store.read_json(p / "metrics.json") for p in store.runs_dir(out).iterdir()]
+    first = {}
+    for m in metrics:
+        first[m["pid"]] = min(first.get(m["pid"], 1e9), m["worker_cpu_before_s"])
+    assert os.getpid() not in first
+    # CPU seconds, not wall: the machine's load does not enter
+    assert all(cpu < 0.3 for cpu in first.values()), first
