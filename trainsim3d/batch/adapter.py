@@ -172,7 +172,8 @@ def maxima_3d(metrics: Mapping[str, object], histories: Mapping[str, object],
     ``max_abs_H_kN`` (``H = Y_left + Y_right``, :func:`trainsim3d.metrics.
     wheelset_lateral_force_n`); over the 3-D couplers ``max_abs_swing_deg`` and
     ``max_coupler_tension_kN``/``max_coupler_compression_kN`` (compression negative);
-    ``traction_ratio`` (:func:`traction_ratio_low_rail`); ``final_speed_kmh``; and per
+    ``traction_ratio`` (:func:`traction_ratio_low_rail`); ``final_speed_kmh`` (the run's, or
+    that of its first 3-D vehicle at the end of a mixed run's span); and per
     criterion ``pass.<name>`` (True when every judged limit holds, False when one is exceeded,
     None when none could be judged). The names of the wheel maxima are those the criteria's
     limits bound, so ``[[limits]]`` and the statistics find them.
@@ -202,7 +203,10 @@ def maxima_3d(metrics: Mapping[str, object], histories: Mapping[str, object],
     out["max_coupler_compression_kN"] = min(float(f.min()) for f in forces) if forces else None
     out["traction_ratio"] = traction_ratio_low_rail(
         histories, outer_side=metrics.get("outer_side"), vehicles=int(metrics.get("vehicles", 0)))
-    out["final_speed_kmh"] = metrics.get("final_speed_kmh")
+    final = metrics.get("final_speed_kmh")
+    if final is None and "v1_speed_kmh" in histories:  # a mixed run: its first 3-D vehicle
+        final = float(np.asarray(histories["v1_speed_kmh"])[-1])
+    out["final_speed_kmh"] = final
     by_name: dict[str, list] = {}
     for v in verdicts:
         by_name.setdefault(v["name"], []).append(v["pass"])

@@ -64,6 +64,14 @@ def test_maxima_of_made_up_histories():
     assert out["pass.AAR-M1001-XI"] is None
 
 
+def test_a_mixed_runs_final_speed_is_its_first_3d_vehicles():
+    h = {**_histories(), "v1_speed_kmh": np.linspace(60.0, 55.0, 8)}
+    wheels = wheel_maxima(h, outer_side="right")
+    out = maxima_3d({"wheels": wheels, "outer_side": "right", "vehicles": 1}, h, [])
+    assert out["final_speed_kmh"] == 55.0
+    assert not any(k.startswith("pass.") for k in out)  # no criteria named, no verdicts
+
+
 def test_traction_ratio_needs_a_low_rail():
     h = _histories()
     assert traction_ratio_low_rail(h, outer_side=None, vehicles=1) is None
