@@ -12,10 +12,11 @@ Printed per backend: the wall time, the speed-up over serial, the start-up (a ba
 run per worker: pool or cluster start, run, shut-down; for the first pool of the process this
 includes starting the fork server, which imports the run path and loads the compiled kernels
 once, trainsim3d.batch.preload; with dask among the backends it is started first with Dask's
-preload too, as `trainsim3d batch --backend dask` starts it), and the CPU-time accounting, which does not depend on the
-machine's load: the solve's CPU per run (inside the run), the worker's CPU per run (solve, store
-writes, run report), each worker's CPU before its first run (its start-up), the calling
-process's CPU, and the speed-up the CPU times predict on idle cores:
+preload too, as `trainsim3d batch --backend dask` starts it), and the CPU-time accounting,
+which does not depend on the machine's load: the solve's CPU per run (inside the run), the
+worker's CPU per run (solve, store writes, run report), each worker's CPU before its first run
+(its start-up), the calling process's CPU, and the speed-up the CPU times predict on idle
+cores:
 
     serial CPU of the batch / ((workers' CPU + the caller's CPU) / workers)
 

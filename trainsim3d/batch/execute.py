@@ -1,13 +1,15 @@
 """One run of a batch, as a worker executes it: skip it if its folder is whole, else compute it
 into a temporary folder and rename that into place (see :mod:`trainsim3d.batch.store`).
 
-A run that raises (bad input, a diverged solve, any exception) is recorded as failed with its
-reason. With a time limit the run is computed in a forked child process that is killed when
-the limit passes (recorded as failed, kind "timeout"); a child that dies (e.g. killed by a
-signal) is recorded as failed too. Without a limit the run is computed in the worker itself.
-Before its first fork a worker solves a short piece of the run itself, so that the compiled
-kernels are in its memory and each child inherits them instead of loading them again (which
-would count against the child's limit).
+A run is a 1-D run (:func:`trainsim3d.batch.adapter.run_1d`) or, for fidelity "3d" and
+"mixed", a run with 3-D vehicles (:func:`trainsim3d.batch.adapter.run_3d`). A run that raises
+(bad input, a diverged solve, any exception) is recorded as failed with its reason. With a
+time limit the run is computed in a forked child process that is killed when the limit passes
+(recorded as failed, kind "timeout"); a child that dies (e.g. killed by a signal) is recorded
+as failed too. Without a limit the run is computed in the worker itself. Before its first fork
+a worker solves a short piece of a 1-D run itself, so that the compiled kernels are in its
+memory and each child inherits them instead of loading them again (which would count against
+the child's limit).
 """
 
 from __future__ import annotations
@@ -145,8 +147,11 @@ def compute_into(task: RunTask, folder: Path) -> None:
             _compute_3d(task, folder, inputs, cpu_before_s)
         store.finish_manifest(folder, run_id=task.run_id, status="done")
     except Exception as exc:
-        for path in folder.iterdir():
-            shutil.rmtree(path) if path.is_dir() else path.unlink()
+        for path in folder.iterdir():  # a part-written run: files and the run/ folder
+            if path.is_dir():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
         kind, error = _error_text(exc)
         store.write_json(folder / "failure.json", {"run_id": task.run_id, "status": "failed",
                                                    "error": error, "kind": kind})
