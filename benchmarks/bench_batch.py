@@ -15,15 +15,24 @@ once, trainsim3d.batch.preload; with dask among the backends it is started first
 preload too, as `trainsim3d batch --backend dask` starts it), and the CPU-time accounting,
 which does not depend on the machine's load: the solve's CPU per run (inside the run), the
 worker's CPU per run (solve, store writes, run report), each worker's CPU before its first run
-(its start-up), the calling process's CPU, and the speed-up the CPU times predict on idle
-cores:
+(its start-up), the calling process's CPU (for Dask it holds the scheduler and the nannies),
+and from these the backend's overhead per run and the speed-up they predict on idle cores.
 
-    serial CPU of the batch / ((workers' CPU + the caller's CPU) / workers)
+The workers' overhead per run is what a run costs them beyond its solve, against serial's, plus
+their start-up spread over the runs:
 
-(the caller's CPU counted as if it took a core's time from the workers: a lower bound). The
-per-run overhead of a backend is its worker CPU per run minus the serial CPU per run, plus its
-workers' start-up CPU spread over the runs. Targets on 2 idle cores: >= 1.8x serial with
-processes, >= 1.6x with Dask.
+    ov = ((worker CPU - solve CPU) - (serial CPU - serial solve CPU)) per run
+         + workers' start-up CPU / runs
+
+with the solve's CPU taken as serial's (the same code on the same inputs; on a loaded machine
+the measured solve CPU of the backends differs by several per cent from contention for caches
+and cores, not from the backend). On ``W`` idle cores with ``s`` the serial CPU per run the
+batch then takes ``runs (s + ov) / W`` plus what the caller's CPU adds: at most all of it
+(``bound``: the caller's CPU as if none of it overlapped the runs), and about its share of the
+cores (``est.``: the caller's CPU per second of wall time, r, taken from the cores:
+``runs (s + ov) / (W - r)``). Both speed-ups are printed; the overhead column is ``ov`` plus the
+caller's CPU per run. Targets on 2 idle cores: >= 1.8x serial with processes, >= 1.6x with
+Dask.
 """
 
 from __future__ import annotations
@@ -126,24 +135,30 @@ def main(argv: list[str] | None = None) -> list[dict]:
             rows.append(row)
     serial = rows[0]
     serial_cpu_per_run = serial["worker_cpu_s"] / serial["runs"]
+    serial_extra = serial_cpu_per_run - serial["solve_cpu_s"]  # store, report, loading
     load = os.getloadavg()
     print(f"{args.runs} runs of {args.duration_s:g} s simulated (HXD2 + {args.wagons} C80), "
           f"{args.workers} workers, {len(os.sched_getaffinity(0))} cores; load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1, 5, 15 min) at the end")
     print(f"{'backend':<10} {'wall s':>7} {'speed-up':>8} {'start-up s':>10} "
           f"{'solve cpu/run':>13} {'worker cpu/run':>14} {'start cpu/worker':>16} "
-          f"{'caller cpu s':>12} {'overhead cpu/run':>16} {'idle speed-up':>13}")
+          f"{'caller cpu s':>12} {'overhead cpu/run':>16} {'idle x bound':>12} "
+          f"{'idle x est.':>11}")
     for r in rows:
         per_run = (r["worker_cpu_s"] - r["startup_cpu_s"]) / r["runs"]
-        overhead = per_run - serial_cpu_per_run + r["startup_cpu_s"] / r["runs"]
         caller = r["caller_cpu_s"] if r["backend"] != "serial" else 0.0
-        idle = serial["worker_cpu_s"] / ((r["worker_cpu_s"] + caller) / r["workers"])
-        r.update(speed_up=serial["wall_s"] / r["wall_s"], idle_speed_up=idle,
-                 overhead_cpu_per_run_s=overhead)
+        ov = per_run - r["solve_cpu_s"] - serial_extra + r["startup_cpu_s"] / r["runs"]
+        work = r["runs"] * (serial_cpu_per_run + ov)
+        serial_total = r["runs"] * serial_cpu_per_run
+        bound = serial_total / (work / r["workers"] + caller)
+        estimate = serial_total / (work / (r["workers"] - caller / r["wall_s"]))
+        r.update(speed_up=serial["wall_s"] / r["wall_s"], idle_speed_up_bound=bound,
+                 idle_speed_up_estimate=estimate,
+                 overhead_cpu_per_run_s=ov + caller / r["runs"])
         print(f"{r['backend']:<10} {r['wall_s']:>7.2f} {r['speed_up']:>7.2f}x "
               f"{r['startup_wall_s']:>10.2f} {r['solve_cpu_s']:>13.3f} {per_run:>14.3f} "
               f"{r['startup_cpu_per_worker_s']:>16.3f} {r['caller_cpu_s']:>12.2f} "
-              f"{overhead:>16.3f} {idle:>12.2f}x")
+              f"{r['overhead_cpu_per_run_s']:>16.3f} {bound:>11.2f}x {estimate:>10.2f}x")
     return rows
 
 

@@ -39,4 +39,4 @@ def test_benchmark_runs_end_to_end_on_a_tiny_batch(capsys):
     assert [r["backend"] for r in rows] == ["serial", "processes"]
     assert all(r["runs"] == 2 and r["wall_s"] > 0 for r in rows)
     text = capsys.readouterr().out
-    assert "idle speed-up" in text and "processes" in text
+    assert "idle x bound" in text and "processes" in text
