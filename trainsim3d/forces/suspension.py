@@ -52,40 +52,77 @@ CURVING_BRAKING, section 3 (C80 wagons on ZK6 three-piece bogies in SIMPACK: rub
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from trainsim3d.errors import InputError
 
 
+@dataclass(frozen=True)
+class ScalarOps:
+    """The elementary functions the laws below are written in.
+
+    Each law is written once over these, so that the same formula runs on Python floats
+    (:data:`FLOAT_OPS`), on numpy arrays (:data:`NUMPY_OPS`) and on the symbolic scalars from
+    which :mod:`trainsim3d.mbs` compiles its elements' fast path (Exudyn's symbolic user
+    functions, evaluated without Python). ``where(condition, a, b)`` is ``a`` where the
+    condition holds, else ``b``.
+    """
+
+    sqrt: Callable
+    maximum: Callable
+    minimum: Callable
+    where: Callable
+
+
+def _where_float(condition, a, b):
+    return a if condition else b
+
+
+FLOAT_OPS = ScalarOps(sqrt=math.sqrt, maximum=max, minimum=min, where=_where_float)
+"""Plain Python floats (the reference path)."""
+NUMPY_OPS = ScalarOps(sqrt=np.sqrt, maximum=np.maximum, minimum=np.minimum, where=np.where)
+"""Element-wise on numpy arrays."""
+
+
+def _ops_for(*values) -> ScalarOps:
+    """:data:`NUMPY_OPS` if any value is an array, else :data:`FLOAT_OPS`."""
+    if any(isinstance(v, np.ndarray) and v.ndim > 0 for v in values):
+        return NUMPY_OPS
+    return FLOAT_OPS
+
+
 def regularised_coulomb_force_n(slip_velocity_mps, *, force_limit_n,
-                                regularisation_speed_mps: float):
+                                regularisation_speed_mps: float,
+                                ops: ScalarOps | None = None):
     """Friction force opposing slip: ``-F_max v / sqrt(v^2 + v_eps^2)`` (N).
 
-    Works on scalars and arrays; ``force_limit_n`` >= 0 is the Coulomb value ``mu N``.
+    Works on scalars and arrays (or on *ops*' scalars); ``force_limit_n`` >= 0 is the Coulomb
+    value ``mu N``.
     """
-    if isinstance(slip_velocity_mps, float) and isinstance(force_limit_n, float):
-        # scalar path (called per Newton iteration from the 3-D elements): plain math
-        v = slip_velocity_mps
-        return -force_limit_n * v / math.sqrt(v * v + regularisation_speed_mps ** 2)
-    v = np.asarray(slip_velocity_mps, dtype=float)
-    out = -np.asarray(force_limit_n, dtype=float) * v / np.sqrt(v * v
-                                                                 + regularisation_speed_mps ** 2)
-    return float(out) if out.ndim == 0 else out
+    if ops is None:
+        ops = _ops_for(slip_velocity_mps, force_limit_n)
+        if ops is NUMPY_OPS:
+            slip_velocity_mps = np.asarray(slip_velocity_mps, dtype=float)
+            force_limit_n = np.asarray(force_limit_n, dtype=float)
+    v = slip_velocity_mps
+    return -force_limit_n * v / ops.sqrt(v * v + regularisation_speed_mps ** 2)
 
 
-def regularised_coulomb_2d_n(velocity_a_mps: float, velocity_b_mps: float, *,
-                             force_limit_n: float,
-                             regularisation_speed_mps: float) -> tuple[float, float]:
+def regularised_coulomb_2d_n(velocity_a_mps, velocity_b_mps, *, force_limit_n,
+                             regularisation_speed_mps: float,
+                             ops: ScalarOps = FLOAT_OPS) -> tuple:
     """Friction force opposing a slip in a plane: ``-F_max v / sqrt(|v|^2 + v_eps^2)`` (N).
 
     The two components of the slip velocity in, the two of the force out (same axes). A
     negative ``force_limit_n`` (a contact in tension) is taken as 0.
     """
-    limit = force_limit_n if force_limit_n > 0.0 else 0.0
-    scale = -limit / math.sqrt(velocity_a_mps * velocity_a_mps
-                               + velocity_b_mps * velocity_b_mps
-                               + regularisation_speed_mps * regularisation_speed_mps)
+    limit = ops.maximum(force_limit_n, 0.0)
+    scale = -limit / ops.sqrt(velocity_a_mps * velocity_a_mps
+                              + velocity_b_mps * velocity_b_mps
+                              + regularisation_speed_mps * regularisation_speed_mps)
     return scale * velocity_a_mps, scale * velocity_b_mps
 
 
@@ -120,7 +157,8 @@ def wedge_column_normal_force_n(control_force_n, *, wedge_angle_rad: float,
 def wedge_friction_force_n(vertical_velocity_mps, control_force_n, *, wedge_angle_rad: float,
                            column_friction: float, slope_friction: float,
                            regularisation_speed_mps: float,
-                           lateral_velocity_mps: float = 0.0) -> tuple[float, float]:
+                           lateral_velocity_mps=0.0,
+                           ops: ScalarOps = FLOAT_OPS) -> tuple:
     """Friction force of one wedge on the bolster, ``(lateral, vertical)`` in N.
 
     ``vertical_velocity_mps`` is the bolster's velocity relative to the side frame (negative:
@@ -129,63 +167,78 @@ def wedge_friction_force_n(vertical_velocity_mps, control_force_n, *, wedge_angl
     ``v_z >> v_eps``, blended in between by ``s = v_z / sqrt(v_z^2 + v_eps^2)``;
     the friction ``mu_c N`` opposes the slip on the column face, regularised as in
     :func:`regularised_coulomb_force_n` over the slip speed ``sqrt(v_y^2 + v_z^2)``. It is
-    continuous through zero slip and proportional to the control-spring force.
+    continuous through zero slip and proportional to the control-spring force (a negative
+    control force is taken as 0).
     """
-    vz, vy = float(vertical_velocity_mps), float(lateral_velocity_mps)
+    if ops is FLOAT_OPS:
+        vertical_velocity_mps = float(vertical_velocity_mps)
+        lateral_velocity_mps = float(lateral_velocity_mps)
+        control_force_n = float(control_force_n)
+    vz, vy = vertical_velocity_mps, lateral_velocity_mps
     load, unload = _wedge_factors(wedge_angle_rad, column_friction, slope_friction)
-    control = float(control_force_n)
-    if control < 0.0:
-        control = 0.0
+    control = ops.maximum(control_force_n, 0.0)
     eps = regularisation_speed_mps
     # the normal force passes from the unloading to the loading balance across the same
     # regularisation band (a jump at v = 0 stalled Newton at the turning points of a bounce)
-    s_z = vz / math.sqrt(vz * vz + eps * eps)
+    s_z = vz / ops.sqrt(vz * vz + eps * eps)
     normal = control * (0.5 * (load + unload) - 0.5 * (load - unload) * s_z)
     return regularised_coulomb_2d_n(vy, vz, force_limit_n=column_friction * normal,
-                                    regularisation_speed_mps=eps)
+                                    regularisation_speed_mps=eps, ops=ops)
 
 
 def centre_plate_friction_moment_nm(relative_yaw_rate_radps, *, vertical_force_n,
                                     radius_m: float, friction: float,
-                                    regularisation_radps: float) -> float:
+                                    regularisation_radps: float,
+                                    ops: ScalarOps = FLOAT_OPS):
     """Friction moment of the centre plate against relative yaw (N m), ``-(2/3) mu F_v R s``.
 
     ``s = omega / sqrt(omega^2 + omega_eps^2)``; ``vertical_force_n`` < 0 (lift-off) gives 0.
     """
-    limit = (2.0 / 3.0) * friction * max(float(vertical_force_n), 0.0) * radius_m
+    if ops is FLOAT_OPS:
+        vertical_force_n = float(vertical_force_n)
+        relative_yaw_rate_radps = float(relative_yaw_rate_radps)
+    limit = (2.0 / 3.0) * friction * ops.maximum(vertical_force_n, 0.0) * radius_m
     return regularised_coulomb_force_n(relative_yaw_rate_radps, force_limit_n=limit,
-                                       regularisation_speed_mps=regularisation_radps)
+                                       regularisation_speed_mps=regularisation_radps, ops=ops)
 
 
 def centre_plate_rocking_moment_nm(tilt_rad, *, vertical_force_n, radius_m: float,
-                                   tilt_stiffness_nm_per_rad: float) -> float:
+                                   tilt_stiffness_nm_per_rad: float,
+                                   ops: ScalarOps = FLOAT_OPS):
     """Restoring moment of the centre plate against relative roll or pitch (N m).
 
     ``-k phi`` clipped at ``+- F_v R``: beyond it the body rocks on the plate's rim.
     """
-    limit = max(float(vertical_force_n), 0.0) * radius_m
-    return -min(max(tilt_stiffness_nm_per_rad * float(tilt_rad), -limit), limit)
+    if ops is FLOAT_OPS:
+        vertical_force_n = float(vertical_force_n)
+        tilt_rad = float(tilt_rad)
+    limit = ops.maximum(vertical_force_n, 0.0) * radius_m
+    return -ops.minimum(ops.maximum(tilt_stiffness_nm_per_rad * tilt_rad, -limit), limit)
 
 
-def centre_plate_clearance_force_n(offset_x_m: float, offset_y_m: float, *, clearance_m: float,
-                                   stiffness_n_per_m: float) -> tuple[float, float]:
+def centre_plate_clearance_force_n(offset_x_m, offset_y_m, *, clearance_m: float,
+                                   stiffness_n_per_m: float,
+                                   ops: ScalarOps = FLOAT_OPS) -> tuple:
     """Horizontal force of the centre bowl's rim (N, x and y) for a radial offset of the plate.
 
     Zero while ``r = sqrt(x^2 + y^2) <= c``; ``-k (r - c)`` along the offset beyond it.
     """
-    r = math.hypot(offset_x_m, offset_y_m)
-    if r <= clearance_m:
-        return 0.0, 0.0
-    scale = -stiffness_n_per_m * (r - clearance_m) / r
+    r = ops.sqrt(offset_x_m * offset_x_m + offset_y_m * offset_y_m)
+    # r > c >= 0 wherever the second branch is taken, so its division is safe
+    scale = ops.where(r > clearance_m,
+                      -stiffness_n_per_m * (r - clearance_m) / ops.maximum(r, 1e-300), 0.0)
     return scale * offset_x_m, scale * offset_y_m
 
 
-def side_bearing_force_n(compression_m, *, preload_n: float, stiffness_n_per_m: float) -> float:
+def side_bearing_force_n(compression_m, *, preload_n: float, stiffness_n_per_m: float,
+                         ops: ScalarOps = FLOAT_OPS):
     """Vertical force of a constant-contact side bearing (N, compressive >= 0).
 
     ``max(0, P_0 + k delta)``, ``delta`` the compression from the installed height.
     """
-    return max(0.0, preload_n + stiffness_n_per_m * float(compression_m))
+    if ops is FLOAT_OPS:
+        compression_m = float(compression_m)
+    return ops.maximum(0.0, preload_n + stiffness_n_per_m * compression_m)
 
 
 def side_bearing_yaw_moment_nm(relative_yaw_rate_radps, *, normal_forces_n, half_spacing_m: float,

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from trainsim3d.forces.suspension import wedge_friction_force_n
+from trainsim3d.forces.suspension import FLOAT_OPS, wedge_friction_force_n
 from trainsim3d.mbs.connectors import (ConnectorHandle, add_spring_damper, element_displacement,
                                        element_force)
 from trainsim3d.mbs.placement import track_pose
@@ -97,7 +97,7 @@ def _wedge_law(wagon: MbsWagon):
     w = wagon.wedge
     k_control = w.per_side * w.control_spring_stiffness_n_per_m
 
-    def law(d, phi, v, omega):
+    def law(d, phi, v, omega, ops=FLOAT_OPS):
         # linear both ways (the control springs stay compressed in service); a kink at the
         # unloaded build state would leave Newton without stiffness there
         control_n = -k_control * d[2]
@@ -106,7 +106,7 @@ def _wedge_law(wagon: MbsWagon):
                                         column_friction=w.column_friction,
                                         slope_friction=w.slope_friction,
                                         regularisation_speed_mps=w.regularisation_speed_mps,
-                                        lateral_velocity_mps=v[1])
+                                        lateral_velocity_mps=v[1], ops=ops)
         # spring convention: the bolster (marker 1) receives minus the returned force
         return (0.0, -w.per_side * fy, -control_n - w.per_side * fz, 0.0, 0.0, 0.0)
     return law

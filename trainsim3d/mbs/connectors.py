@@ -9,8 +9,17 @@ all other relative rotations stay small.
 
 Sign convention (Exudyn's): the element returns the *spring* force ``f`` (and torque) in marker-0
 axes, ``f = K d + D v`` for a linear element; marker 1 receives ``-f`` and marker 0 ``+f``. A
-nonlinear law is a Python callable ``law(d, phi, v, omega) -> (fx, fy, fz, mx, my, mz)`` in the
-same convention, evaluated by Exudyn in every Newton iteration.
+nonlinear law is a callable ``law(d, phi, v, omega, ops) -> (fx, fy, fz, mx, my, mz)`` in the
+same convention, evaluated by Exudyn in every Newton iteration, written in the elementary
+functions of ``ops`` (:class:`trainsim3d.forces.suspension.ScalarOps`).
+
+Compiled laws (``SolverSettings.compiled_laws``, the default): the law is called once, at
+build time, on Exudyn's symbolic scalars (:data:`SYMBOLIC_OPS`); the recorded expression is
+Exudyn's symbolic user function, evaluated in C++ with no Python call per evaluation. The
+same law with :data:`~trainsim3d.forces.suspension.FLOAT_OPS` is the Python reference
+(``compiled_laws=False``); tests compare the two. Measured on three
+loaded C80 (30 law elements: wedges, centre plates, side bearings): the Python path cost
+5-12 us per call plus Exudyn's argument conversion, about 5 calls per element per step.
 
 Measured pitfall (Exudyn 1.13.6): ``ComputeODE2Eigenvalues`` is wrong for elements with a
 ``law``: a single body on one law element that returns exactly ``K d`` gave eigenvalues
@@ -29,13 +38,37 @@ import numpy as np
 
 import exudyn as exu
 import exudyn.itemInterface as eii
+from exudyn.advancedUtilities import CreateSymbolicUserFunction
 
 from trainsim3d.errors import InputError
+from trainsim3d.forces.suspension import FLOAT_OPS, ScalarOps
 from trainsim3d.mbs.system import BodyHandle, MbsModel
 
-ConnectorLaw = Callable[[Sequence[float], Sequence[float], Sequence[float], Sequence[float]],
-                        Sequence[float]]
-"""``law(d, phi, v, omega)``: the element's spring force and torque in marker-0 axes."""
+ConnectorLaw = Callable[..., Sequence]
+"""``law(d, phi, v, omega, ops)``: the element's spring force and torque in marker-0 axes."""
+
+_esym = exu.symbolic
+
+
+def _symbolic(value):
+    return value if isinstance(value, _esym.Real) else _esym.Real(float(value))
+
+
+def _symbolic_where(condition, a, b):
+    return _esym.IfThenElse(_symbolic(condition), _symbolic(a), _symbolic(b))
+
+
+def _symbolic_max(a, b):
+    return _esym.max(_symbolic(a), _symbolic(b))
+
+
+def _symbolic_min(a, b):
+    return _esym.min(_symbolic(a), _symbolic(b))
+
+
+SYMBOLIC_OPS = ScalarOps(sqrt=_esym.sqrt, maximum=_symbolic_max, minimum=_symbolic_min,
+                         where=_symbolic_where)
+"""Exudyn's symbolic scalars: a law called with these records its expression tree."""
 
 
 @dataclass(frozen=True)
@@ -73,7 +106,8 @@ def add_spring_damper(model: MbsModel, bodies: tuple[BodyHandle | None, BodyHand
     ``frame`` (3x3, columns the element's x, y, z axes in global coordinates) and ``point_m``
     define both markers in the current configuration. ``stiffness``/``damping`` are the
     diagonals (N/m, N s/m, N m/rad, N m s/rad) of the linear element; with a ``law`` they are
-    ignored and the law gives the whole force.
+    ignored and the law gives the whole force, compiled to a symbolic user function when
+    ``model.settings.compiled_laws`` (module docstring).
     """
     body0, body1 = bodies
     point = np.asarray(point_m, dtype=float)
@@ -84,12 +118,29 @@ def add_spring_damper(model: MbsModel, bodies: tuple[BodyHandle | None, BodyHand
                   stiffness=_matrix(stiffness, "stiffness", name),
                   damping=_matrix(damping, "damping", name))
     if law is not None:
-        def user_function(mbs, t, item, displacement, rotation, velocity, angular_velocity,
-                          stiffness, damping, rot_j0, rot_j1, offset):
-            return [float(v) for v in law(displacement, rotation, velocity, angular_velocity)]
-        kwargs["springForceTorqueUserFunction"] = user_function
+        if model.settings.compiled_laws:
+            kwargs["springForceTorqueUserFunction"] = _symbolic_function(model, law)
+        else:
+            def user_function(mbs, t, item, displacement, rotation, velocity, angular_velocity,
+                              stiffness, damping, rot_j0, rot_j1, offset):
+                return [float(v) for v in law(displacement, rotation, velocity,
+                                              angular_velocity, FLOAT_OPS)]
+            kwargs["springForceTorqueUserFunction"] = user_function
     obj = model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(**kwargs))
     return ConnectorHandle(name=name, _object=int(obj))
+
+
+def _symbolic_function(model: MbsModel, law: ConnectorLaw):
+    """The law recorded as Exudyn's symbolic ``springForceTorqueUserFunction`` (kept alive by
+    the model: the expression tree must outlive the element)."""
+    def recorded(mbs, t, itemNumber, displacement, rotation, velocity, angularVelocity,
+                 stiffness, damping, rotJ0, rotJ1, offset):
+        return [value for value in law(displacement, rotation, velocity, angularVelocity,
+                                       SYMBOLIC_OPS)]
+    function = CreateSymbolicUserFunction(model.mbs, recorded, "springForceTorqueUserFunction",
+                                          itemTypeName="ObjectConnectorRigidBodySpringDamper")
+    model.keep_alive(function)
+    return function
 
 
 def element_force(model: MbsModel, element: ConnectorHandle) -> np.ndarray:

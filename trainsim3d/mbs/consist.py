@@ -452,13 +452,14 @@ class SettleDampers:
             self._frames = [np.atleast_2d(v) for v in self.alignment.frame(s)]
         self._steps += 1
         t, l, u = self._frames
-        for k, body in enumerate(self.bodies):
-            v = model.velocity(body)
-            w = model.angular_velocity(body)
-            c = f * self._c[k]
-            force = -c * (np.dot(v, l[k]) * l[k] + np.dot(v, u[k]) * u[k])
-            set_point_force(model, self._force[k], force)
-            set_point_torque(model, self._torque[k], -c * np.dot(w, t[k]) * t[k])
+        _, _, v, w = model.body_kinematics(self.bodies)
+        c = f * self._c[:, None]
+        forces = -c * (np.einsum("ki,ki->k", v, l)[:, None] * l
+                       + np.einsum("ki,ki->k", v, u)[:, None] * u)
+        torques = -c * np.einsum("ki,ki->k", w, t)[:, None] * t
+        for k in range(len(self.bodies)):
+            set_point_force(model, self._force[k], forces[k])
+            set_point_torque(model, self._torque[k], torques[k])
 
 
 def _vehicle_bodies(wagon: WagonHandle):

@@ -112,6 +112,7 @@ class _TrackSamples:
         self.alignment = alignment
         self.lo = math.inf
         self.hi = -math.inf
+        self._elements = None
 
     def cover(self, s_min: float, s_max: float) -> None:
         if self.lo <= s_min and s_max <= self.hi:
@@ -134,6 +135,19 @@ class _TrackSamples:
         self.tan, self.lat, self.up = (np.ascontiguousarray(v) for v in (t, l, u))
         self.s0 = float(grid[0])
         self.lo, self.hi = float(grid[0]), float(grid[-1])
+
+    def curvature(self, s_m: np.ndarray) -> np.ndarray:
+        """Curvature at route positions ``s_m`` (1/m), the alignment's own piecewise-linear law
+        (:meth:`Alignment.curvature`) evaluated without its per-call checks."""
+        a = self.alignment
+        if self._elements is None:
+            self._elements = (np.asarray(a.element_start_m, dtype=float),
+                              np.asarray(a.curvature0_1pm, dtype=float),
+                              np.asarray(a.curvature1_1pm, dtype=float),
+                              np.asarray(a.element_length_m, dtype=float))
+        start, k0, k1, length = self._elements
+        i = np.clip(np.searchsorted(start, s_m, side="right") - 1, 0, start.size - 1)
+        return k0[i] + (k1[i] - k0[i]) * ((s_m - start[i]) / length[i])
 
     def at(self, s_m: np.ndarray, origin: np.ndarray, frames: np.ndarray) -> None:
         self.cover(float(s_m.min()), float(s_m.max()))
@@ -160,9 +174,14 @@ class WheelsetSeat:
 
     def irregularity(self, side: str) -> np.ndarray:
         """The live array of a wheel's rail: irregularity ``(lateral, vertical, d lateral/ds,
-        d vertical/ds)`` and the forward speed of its track mass (0 on rigid track), which the
-        contact element adds back: the rail's material does not move along the track."""
+        d vertical/ds)``, the forward speed of its track mass (0 on rigid track), which the
+        contact element adds back (the rail's material does not move along the track), and
+        the yaw rate of the track frame at a ground anchor (0 under track masses)."""
         return self._irregularity[side]
+
+    def irregularity_rows(self) -> np.ndarray:
+        """Both rails' live arrays as the rows ``(left, right)`` of one ``(2, 6)`` array."""
+        return self._irregularity["rows"]
 
 
 class Rails:
@@ -206,6 +225,8 @@ class Rails:
         self._samples = _TrackSamples(alignment)
         self._ht = np.zeros((0, 4, 4))
         self._index: np.ndarray | None = None
+        self._mass_index = np.zeros((0, 2, 3), dtype=int)
+        self._irr_rows: list = []
         self._limits = np.zeros((0, 2))
         self._ref_array = np.zeros((0, 3))
         model.add_pre_step(self._update)
@@ -229,7 +250,8 @@ class Rails:
                                                        JOINT_ROTATION)
                 bodies.extend([contact_body, *more])
                 nodes[side] = contact_body._node
-        irr = {side: np.zeros(6) for side in SIDES}
+        rows = np.zeros((2, 6))
+        irr = {"left": rows[0], "right": rows[1], "rows": rows}
         if not isinstance(self.support, RigidTrack):
             for side in SIDES:
                 irr[side][4] = float(speed @ rot[:, 0])
@@ -341,27 +363,33 @@ class Rails:
         raise InputError(f"Rails: support model {type(sup).__name__} is not supported")
 
     # --- per step ---
-    def _positions(self) -> np.ndarray:
-        mbs = self.model.mbs
-        q = np.asarray(mbs.systemData.GetODE2Coordinates())
-        if self._index is None or self._index.shape[0] != len(self._nodes):
-            self._index = np.array([mbs.GetNodeODE2Index(n) + np.arange(3) for n in self._nodes])
-            self._ref_array = np.array(self._refs)
-        return self._ref_array + q[self._index]
+    def _step_indices(self) -> None:
+        """Coordinate indices of the wheelsets' and contact track masses' positions (cached)."""
+        model = self.model
+        mbs = model.mbs
+        self._index = np.array([mbs.GetNodeODE2Index(n) + np.arange(3) for n in self._nodes])
+        self._ref_array = np.array(self._refs)
+        if not isinstance(self.support, RigidTrack):
+            self._mass_index = np.array([[mbs.GetNodeODE2Index(seat._contact_nodes[side])
+                                          + np.arange(3) for side in SIDES]
+                                         for seat in self._seats])
+        self._irr_rows = [[seat.irregularity(side) for side in SIDES] for seat in self._seats]
 
     def _update(self, _t_s: float) -> None:
         if not self._nodes:
             return
-        p = self._positions()
+        q, qt = self.model.step_coordinates()
+        if self._index is None or self._index.shape[0] != len(self._nodes):
+            self._step_indices()
+        p = self._ref_array + q[self._index]
         rel = np.einsum("kji,kj->ki", self._frames, p - self._origin)
         lateral = rel[:, 1]
         if self.irregularity is not None:
             # the contact table is relative to the rails: take off their mean lateral offset
             # (last step's values, 1 cm behind), else a wheelset following an alignment
             # irregularity of 15 mm counted as derailed at 20 mm off the ideal centre line
-            lateral = lateral - np.array([0.5 * (seat.irregularity("left")[0]
-                                                 + seat.irregularity("right")[0])
-                                          for seat in self._seats])
+            lateral = lateral - np.array([0.5 * (left[0] + right[0])
+                                          for left, right in self._irr_rows])
         out = (lateral < self._limits[:, 0]) | (lateral > self._limits[:, 1])
         if out.any():
             k = int(np.flatnonzero(out)[0])
@@ -381,22 +409,20 @@ class Rails:
             mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
+        tangents = self._frames[:, :, 0]
         if isinstance(self.support, RigidTrack):
             # the ground anchor does not turn with the track: the contact element subtracts
             # the track frame's yaw rate V kappa (about u) from the wheelset's angular velocity
-            qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
-            kappa = np.atleast_1d(self.alignment.curvature(self._s))
-            for k, seat in enumerate(self._seats):
-                idx = mbs.GetNodeODE2Index(self._nodes[k])
-                rate = float(qt[idx:idx + 3] @ self._frames[k][:, 0]) * float(kappa[k])
-                for side in SIDES:
-                    seat.irregularity(side)[5] = rate
+            kappa = self._samples.curvature(self._s)
+            rates = np.einsum("ki,ki->k", qt[self._index], tangents) * kappa
+            for (left, right), rate in zip(self._irr_rows, rates.tolist()):
+                left[5] = rate
+                right[5] = rate
         else:
-            qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
-            for k, seat in enumerate(self._seats):
-                for side, node in seat._contact_nodes.items():
-                    idx = mbs.GetNodeODE2Index(node)
-                    seat.irregularity(side)[4] = float(qt[idx:idx + 3] @ self._frames[k][:, 0])
+            speeds = np.einsum("kji,ki->kj", qt[self._mass_index], tangents).tolist()
+            for (left, right), (v_left, v_right) in zip(self._irr_rows, speeds):
+                left[4] = v_left
+                right[4] = v_right
 
     def _set_irregularity(self, s_m: np.ndarray, seats) -> None:
         if self.irregularity is None:

@@ -122,7 +122,8 @@ def add_point_force(model: MbsModel, body: BodyHandle,
 
 def set_point_force(model: MbsModel, force: PointForce, force_n: np.ndarray) -> None:
     """Set the global force vector (N) of *force* for the coming step."""
-    model.mbs.SetLoadParameter(force._load, "loadVector", [float(v) for v in force_n])
+    model.mbs.SetLoadParameter(force._load, "loadVector",
+                               np.asarray(force_n, dtype=float).tolist())
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,8 @@ def add_point_torque(model: MbsModel, body: BodyHandle) -> PointTorque:
 
 def set_point_torque(model: MbsModel, torque: PointTorque, torque_nm: np.ndarray) -> None:
     """Set the global torque vector (N m) of *torque* for the coming step."""
-    model.mbs.SetLoadParameter(torque._load, "loadVector", [float(v) for v in torque_nm])
+    model.mbs.SetLoadParameter(torque._load, "loadVector",
+                               np.asarray(torque_nm, dtype=float).tolist())
 
 
 def attach_speed_controller(model: MbsModel, controller: SpeedController, *,

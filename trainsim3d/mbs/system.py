@@ -45,6 +45,29 @@ PreStepHook = Callable[[float], None]
 """``hook(t_s)``: called once per accepted step with the time at the start of that step."""
 
 
+def rotation_matrices(rotation_vectors: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``(n, 3, 3)`` of rotation vectors ``(n, 3)`` (Rodrigues' formula).
+
+    ``R = I + sin(a) K + (1 - cos(a)) K^2`` with ``a = |r|`` and ``K`` the cross-product
+    matrix of ``r / a``; ``R = I + [r]x`` below ``a = 1e-12`` (exact to round-off there).
+    """
+    r = np.asarray(rotation_vectors, dtype=float)
+    angle = np.linalg.norm(r, axis=1)
+    small = angle < 1e-12
+    safe = np.where(small, 1.0, angle)
+    axis = r / safe[:, None]
+    k = np.zeros((r.shape[0], 3, 3))
+    k[:, 0, 1], k[:, 0, 2] = -axis[:, 2], axis[:, 1]
+    k[:, 1, 0], k[:, 1, 2] = axis[:, 2], -axis[:, 0]
+    k[:, 2, 0], k[:, 2, 1] = -axis[:, 1], axis[:, 0]
+    sin = np.where(small, safe, np.sin(angle))[:, None, None]
+    one_minus_cos = np.where(small, 0.0, 1.0 - np.cos(angle))[:, None, None]
+    out = np.eye(3) + sin * k + one_minus_cos * (k @ k)
+    if np.any(small):
+        out[small] = np.eye(3) + k[small] * angle[small, None, None]
+    return out
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Time-integration settings of a 3-D run.
@@ -56,6 +79,8 @@ class SolverSettings:
     to the 5 digits printed (55.886 kN). ``spectral_radius`` is generalized-alpha's numerical
     damping at infinite frequency. ``connector_jacobian_numerical`` sets Exudyn's numerical
     differentiation of connectors (no effect measured on the contact connectors).
+    ``compiled_laws``: nonlinear suspension laws as Exudyn symbolic user functions (evaluated
+    without Python; :mod:`trainsim3d.mbs.connectors`), else as Python user functions.
     """
 
     step_s: float = 5e-4
@@ -65,6 +90,7 @@ class SolverSettings:
     newton_max_iterations: int = 25
     connector_jacobian_numerical: bool = False
     check_finite_every: int = 20
+    compiled_laws: bool = True
 
     def __post_init__(self) -> None:
         if not (1e-6 <= self.step_s <= 0.01) or not math.isfinite(self.step_s):
@@ -115,6 +141,15 @@ class MbsModel:
         self._failure: str | None = None
         self._stop_reason: str | None = None
         self._assembled = False
+        self._kept: list = []
+        self._coordinates: tuple[np.ndarray, np.ndarray] | None = None
+        self._in_hooks = False
+        self._references: dict[int, np.ndarray] = {}
+        self._node_index: dict[int, int] = {}
+
+    def keep_alive(self, item) -> None:
+        """Hold a reference for the model's lifetime (symbolic user functions' trees)."""
+        self._kept.append(item)
 
     # --- building -------------------------------------------------------------------------
     def add_rigid_body(self, name: str, *, mass_kg: float, inertia_kgm2: Sequence[float],
@@ -288,8 +323,58 @@ class MbsModel:
             self._mbs.SetPreStepUserFunction(self._pre_step)
             self._mbs.Assemble()
             self._assembled = True
+            self._node_index.clear()
 
     # --- state access (for hooks and outputs) --------------------------------------------
+    def step_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """All ODE2 coordinates and their rates (current configuration), read once per step.
+
+        Inside the pre-step hooks the two arrays are read on the first call and shared by every
+        hook of that step (read-only: do not modify them); elsewhere they are read afresh.
+        Per body (rotation-vector node, see :meth:`node_index`) the six coordinates are the
+        displacement from the reference position and the increment of the rotation vector,
+        their rates the global velocity and the body-frame angular velocity.
+        """
+        if self._coordinates is not None:
+            return self._coordinates
+        sd = self._mbs.systemData
+        coordinates = (np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t()))
+        if self._in_hooks:
+            self._coordinates = coordinates
+        return coordinates
+
+    def body_kinematics(self, bodies: Sequence[BodyHandle]
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Positions ``(n, 3)``, rotation matrices ``(n, 3, 3)``, velocities ``(n, 3)`` and
+        global angular velocities ``(n, 3)`` of the bodies' centres, from
+        :meth:`step_coordinates` in a few vectorised operations (no per-body Exudyn call; the
+        same values as :meth:`position`, :meth:`rotation`, :meth:`velocity` and
+        :meth:`angular_velocity`). The rotation is Rodrigues' formula of the reference rotation
+        vector plus the coordinates' increment (:func:`rotation_matrices`).
+        """
+        q, q_t = self.step_coordinates()
+        index = np.array([self.node_index(b) for b in bodies], dtype=int)[:, None] + np.arange(6)
+        reference = np.array([self._reference(b) for b in bodies])
+        coordinates = reference + q[index]
+        rot = rotation_matrices(coordinates[:, 3:])
+        rates = q_t[index]
+        omega = np.einsum("kij,kj->ki", rot, rates[:, 3:])
+        return coordinates[:, :3], rot, rates[:, :3], omega
+
+    def _reference(self, body: BodyHandle) -> np.ndarray:
+        ref = self._references.get(body._node)
+        if ref is None:
+            ref = self._references[body._node] = self.reference_coordinates(body)
+        return ref
+
+    def node_index(self, body: BodyHandle) -> int:
+        """Index of a body's first ODE2 coordinate in :meth:`step_coordinates` (cached)."""
+        index = self._node_index.get(body._node)
+        if index is None:
+            self.assemble()
+            index = self._node_index[body._node] = int(self._mbs.GetNodeODE2Index(body._node))
+        return index
+
     def position(self, body: BodyHandle, local_m: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
         """Global position of a body point (current configuration)."""
         self.assemble()
@@ -364,6 +449,7 @@ class MbsModel:
             if bad is not None:
                 self._failure = f"non-finite coordinates of body '{bad}'"
                 return False
+        self._in_hooks = True
         try:
             for interval, sampler in self._samplers:
                 k = round(t0 / interval)
@@ -374,6 +460,9 @@ class MbsModel:
         except SolverError as exc:
             self._failure = str(exc)
             return False
+        finally:
+            self._in_hooks = False
+            self._coordinates = None
         return self._stop_reason is None
 
     def solve(self, end_time_s: float) -> None:

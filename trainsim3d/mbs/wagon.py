@@ -47,7 +47,7 @@ import numpy as np
 import exudyn as exu
 
 from trainsim3d.errors import InputError
-from trainsim3d.forces.suspension import (centre_plate_clearance_force_n,
+from trainsim3d.forces.suspension import (FLOAT_OPS, centre_plate_clearance_force_n,
                                           centre_plate_friction_moment_nm,
                                           centre_plate_rocking_moment_nm,
                                           regularised_coulomb_2d_n, side_bearing_force_n)
@@ -129,24 +129,28 @@ def centre_plate_law(wagon: MbsWagon):
     cp = wagon.centre_plate
     radius, tilt = cp.radius_m, cp.tilt_stiffness_nm_per_rad
 
-    def law(d, phi, v, omega):
+    def law(d, phi, v, omega, ops=FLOAT_OPS):
         # bilateral: a whole-plate lift-off is not modelled (F_v < 0 in the output shows it);
         # a one-sided law has no stiffness at the unloaded build state and stalls Newton there
         vertical = -cp.vertical_stiffness_n_per_m * d[2] - cp.vertical_damping_ns_per_m * v[2]
         rim_x, rim_y = centre_plate_clearance_force_n(d[0], d[1],
                                                       clearance_m=cp.radial_clearance_m,
-                                                      stiffness_n_per_m=cp.rim_stiffness_n_per_m)
+                                                      stiffness_n_per_m=cp.rim_stiffness_n_per_m,
+                                                      ops=ops)
         # sliding on the plate, regularised over the rim speed of the yaw regularisation
         fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=cp.friction * vertical,
                                           regularisation_speed_mps=cp.regularisation_radps
-                                          * cp.radius_m)
+                                          * cp.radius_m, ops=ops)
         roll = centre_plate_rocking_moment_nm(phi[0], vertical_force_n=vertical,
-                                              radius_m=radius, tilt_stiffness_nm_per_rad=tilt)
+                                              radius_m=radius, tilt_stiffness_nm_per_rad=tilt,
+                                              ops=ops)
         pitch = centre_plate_rocking_moment_nm(phi[1], vertical_force_n=vertical,
-                                               radius_m=radius, tilt_stiffness_nm_per_rad=tilt)
+                                               radius_m=radius, tilt_stiffness_nm_per_rad=tilt,
+                                               ops=ops)
         yaw = centre_plate_friction_moment_nm(omega[2], vertical_force_n=vertical,
                                               radius_m=cp.radius_m, friction=cp.friction,
-                                              regularisation_radps=cp.regularisation_radps)
+                                              regularisation_radps=cp.regularisation_radps,
+                                              ops=ops)
         # spring convention: the body (marker 1) receives minus the returned force and torque
         return (-rim_x - fx, -rim_y - fy, -vertical, -roll, -pitch, -yaw)
     return law
@@ -156,11 +160,12 @@ def side_bearing_law(wagon: MbsWagon):
     """A constant-contact side bearing's element law (body on bolster)."""
     sb = wagon.side_bearing
 
-    def law(d, phi, v, omega):
+    def law(d, phi, v, omega, ops=FLOAT_OPS):
         force = side_bearing_force_n(-d[2], preload_n=sb.preload_n,
-                                     stiffness_n_per_m=sb.stiffness_n_per_m)
+                                     stiffness_n_per_m=sb.stiffness_n_per_m, ops=ops)
         fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=sb.friction * force,
-                                          regularisation_speed_mps=sb.regularisation_speed_mps)
+                                          regularisation_speed_mps=sb.regularisation_speed_mps,
+                                          ops=ops)
         return (-fx, -fy, -force, 0.0, 0.0, 0.0)
     return law
 

@@ -387,6 +387,22 @@ def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_s
     diag[15] = mu_arr[dom]
 
 
+@numba.njit(cache=True)
+def _wheels_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, sides, y_axis,
+                   yaw_axis, vals, irr, par, ktab, work, out6, diag):  # pragma: no cover
+    """:func:`_wheel_kernel` for the ``k`` wheels of one connector in one compiled call (one
+    Python-to-numba dispatch instead of ``k``: the dispatch of 21 arguments cost about as much
+    as the kernel itself), their six values summed into ``out6``. Per wheel ``i``:
+    ``sides[i]``, ``vals[i]``, ``irr[i]``, ``par[i]``, ``work[i]``, ``diag[i]``."""
+    out6[:] = 0.0
+    one = np.empty(6)
+    for i in range(sides.size):
+        _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, sides[i], y_axis,
+                      yaw_axis, vals[i], irr[i], par[i], ktab, work[i], one, diag[i])
+        for c in range(6):
+            out6[c] += one[c]
+
+
 @dataclass(frozen=True)
 class WheelContactHandle:
     """One wheel's contact element (Exudyn indices private)."""
@@ -465,31 +481,40 @@ def _state_function(args: tuple):
     return state
 
 
-def _force_function(sides: list[tuple]):
+_STACKED: dict[int, tuple] = {}
+
+
+def _stacked_values(table: WheelRailTable) -> np.ndarray:
+    """Both sides' table values as one ``(2, N_COLUMNS, yaw, y)`` array (once per table)."""
+    entry = _STACKED.get(id(table))
+    if entry is None or entry[0] is not table:
+        entry = _STACKED[id(table)] = (table, np.ascontiguousarray(
+            np.stack([table.values["left"], table.values["right"]])))
+    return entry[1]
+
+
+def _force_function(wheels: tuple[str, ...], table: WheelRailTable, settings: WheelRailSettings,
+                    seat, ktab: np.ndarray):
     """The connector user function for one wheel, or for both wheels of a wheelset that share
-    their rail marker (rigid track: one Python call per evaluation instead of two)."""
-    if len(sides) == 1:
-        (a,) = sides
-        out_a, diag_a = np.zeros(6), np.zeros(N_DIAG)
+    their rail marker (rigid track), with one compiled call per evaluation
+    (:func:`_wheels_kernel`)."""
+    rows = [0 if side == "left" else 1 for side in wheels]
+    sel = slice(rows[0], rows[-1] + 1)
+    sides = np.array([1.0, -1.0])[sel]
+    vals = _stacked_values(table)[sel]
+    irr = seat.irregularity_rows()[sel]  # live rows, updated by the rails each step
+    par = np.stack([settings.parameter_vector(side, table) for side in ("left", "right")])[sel]
+    work = np.zeros((len(rows), 11, 2))
+    diag = np.zeros((len(rows), N_DIAG))
+    out6 = np.zeros(6)
+    y_axis, yaw_axis = table.y_m, table.yaw_rad
+    kernel = _wheels_kernel
 
-        def force(mbs, t, index, d, rot, v, w, *_unused, a=a, out_a=out_a, diag_a=diag_a):
-            _wheel_kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1],
-                          w[2], *a, out_a, diag_a)
-            return out_a
-        return force
-    a, b = sides
-    out_a, diag_a, out_b, diag_b = np.zeros(6), np.zeros(N_DIAG), np.zeros(6), np.zeros(N_DIAG)
-
-    def force_pair(mbs, t, index, d, rot, v, w, *_unused, a=a, b=b, out_a=out_a,
-                   diag_a=diag_a, out_b=out_b, diag_b=diag_b):
-        d0, d1, d2 = d[0], d[1], d[2]
-        r0, r1 = rot[0], rot[1]
-        v0, v1, v2 = v[0], v[1], v[2]
-        w0, w1, w2 = w[0], w[1], w[2]
-        _wheel_kernel(d0, d1, d2, r0, r1, v0, v1, v2, w0, w1, w2, *a, out_a, diag_a)
-        _wheel_kernel(d0, d1, d2, r0, r1, v0, v1, v2, w0, w1, w2, *b, out_b, diag_b)
-        return out_a + out_b
-    return force_pair
+    def force(mbs, t, index, d, rot, v, w, *_unused):
+        kernel(d[0], d[1], d[2], rot[0], rot[1], v[0], v[1], v[2], w[0], w[1], w[2], sides,
+               y_axis, yaw_axis, vals, irr, par, ktab, work, out6, diag)
+        return out6
+    return force
 
 
 def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
@@ -517,7 +542,8 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
         def held_force(mbs, t, index, d, rot, v, w, *_unused, held=held):
             return held
 
-        function = held_force if explicit else _force_function([args[s] for s in group])
+        function = held_force if explicit else _force_function(group, table, settings, seat,
+                                                                ktab)
         connector = int(model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
             markerNumbers=[seat.rail_marker(group[0]), wheel_marker],
             springForceTorqueUserFunction=function,
