@@ -70,6 +70,8 @@ def main() -> int:
     wall = time.perf_counter() - t1
     cpu = time.process_time() - c1
     calls, in_contact = contact_time()
+    stats = consist.model.solver_statistics()
+    steps = max(stats["steps"], 1)
     vehicle_bodies = sum(1 for name in consist.model.bodies if "_rail" not in name
                          and "sleeper" not in name and "ballast" not in name)
     rows = [
@@ -87,6 +89,9 @@ def main() -> int:
          "above includes waiting for a core on a loaded machine)"),
         ("share in contact user functions", f"{in_contact / wall:.0%} of wall ({calls} calls, "
          f"{1e6 * in_contact / max(calls, 1):.1f} us each)"),
+        ("Newton iterations per step", f"{stats['newton_iterations'] / steps:.2f}"),
+        ("Jacobian updates per step", f"{stats['jacobians'] / steps:.3f} "
+         f"({stats['jacobians']} in {stats['steps']} steps)"),
         ("final speed", f"{histories['v1_speed_kmh'][-1]:.2f} km/h"),
         ("load average (1 min)", f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"),
     ]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 
@@ -55,8 +56,12 @@ def _run(variant: str, settle_s: float, duration_s: float) -> dict[str, str]:
     h = consist.run(duration_s, output_interval_s=0.01)
     wall, cpu = time.perf_counter() - t1, time.process_time() - c1
     simulated = settle_s + duration_s
+    stats = consist.model.solver_statistics()
+    steps = max(stats["steps"], 1)
     row = {"variant": variant, "bodies": str(consist.n_bodies), "build s": f"{built:.1f}",
            "wall s/s": f"{wall / simulated:.2f}", "CPU s/s": f"{cpu / simulated:.2f}",
+           "Newton it./step": f"{stats['newton_iterations'] / steps:.2f}",
+           "Jacobians/step": f"{stats['jacobians'] / steps:.3f}",
            "v1 speed km/h": f"{h['v1_speed_kmh'][-1]:.2f}"}
     if train:
         row["c1 kN"] = f"{h['c1_force_kN'][-1]:.1f}"
@@ -70,7 +75,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=1.0, help="simulated s after settle")
     parser.add_argument("--settle", type=float, default=0.5, help="settle s")
+    parser.add_argument("--fast", action="store_true", help="Exudyn without range checks")
     args = parser.parse_args()
+    if args.fast:
+        sys.exudynFast = True
     rows = [_run(v, args.settle, args.duration) for v in ("joins", "couplers + shoes")]
     keys = list(dict.fromkeys(k for r in rows for k in r))
     width = max(len(k) for k in keys)

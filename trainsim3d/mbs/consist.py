@@ -61,9 +61,8 @@ from trainsim3d.mbs.coupler import CouplerHandle, CouplerSpec, add_coupler
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
 from trainsim3d.mbs.rails import Rails
 from trainsim3d.mbs.scene import Scene
-from trainsim3d.mbs.speed_control import (SpeedController, add_point_force, add_point_torque,
-                                          attach_speed_controller, pi_gains, set_point_force,
-                                          set_point_torque)
+from trainsim3d.mbs.speed_control import (SpeedController, add_point_force,
+                                          attach_speed_controller, pi_gains)
 from trainsim3d.mbs.system import MbsModel, SolverSettings
 from trainsim3d.mbs.wagon import WagonHandle, add_wagon
 from trainsim3d.mbs.wheel_rail import (RailFriction, WheelRailHandle, WheelRailSettings,
@@ -82,6 +81,14 @@ loaded C80 on R 300 m at 60 km/h, 0.3 s from a curved start: 1e-6 took 6.1 Newto
 per step, 1e-4 3.3 (1e-3 1.8, 1e-2 1.2); the outer wheel's Q and Y moved by 0.005 % and 0.03 %
 at 1e-4, 0.05 % and 0.3 % at 1e-3, 0.6 % and 4.5 % at 1e-2. Three C80 on zhai_ballasted track:
 9.4 -> 6.5 CPU s per simulated second."""
+NEWTON_CONTRACTIVITY = 0.2
+"""Modified Newton's Jacobian-update threshold for consists (Exudyn's default 0.5: a new
+Jacobian when an iteration reduces the residual by less than half). Measured on three loaded
+C80, 0.3 s settle + 0.2 s on R 300 m at 60 km/h, one process: rigid track 3.76 -> 2.61 Newton
+iterations per step for 22 -> 54 Jacobians in 1000 steps (CPU -8 to -18 % in two pairs);
+zhai_ballasted 3.83 -> 3.07 for 87 -> 117 (-3 %); 0.1 took 2.57-2.83 iterations but more
+Jacobians and was no faster; a Jacobian every step 1.61 iterations at twice the cost. The lead
+wheel's Q and Y moved by 3e-6 and 5e-5 relative (both well inside the Newton tolerance)."""
 SETTLE_FRAME_EVERY = 10
 """Steps between refreshes of the track frames at the settle dampers."""
 SETTLE_DAMPING_HOLD = 0.5
@@ -418,8 +425,7 @@ class SettleDampers:
         self.offsets_m = np.asarray(offsets_m, dtype=float)
         self.lead_s = lead_s
         self.settle_s = float(settle_s)
-        self._force = [add_point_force(model, b) for b in self.bodies]
-        self._torque = [add_point_torque(model, b) for b in self.bodies]
+        self._loads = model.add_body_loads(self.bodies)
         self._c = np.array([2.0 * SETTLE_DAMPING_OMEGA_RADPS * b.mass_kg for b in self.bodies])
         self._steps = 0
         self._frames = None
@@ -441,9 +447,9 @@ class SettleDampers:
         f = self.factor(t_s)
         model = self.model
         if f == 0.0:
-            for force, torque in zip(self._force, self._torque):
-                set_point_force(model, force, (0.0, 0.0, 0.0))
-                set_point_torque(model, torque, (0.0, 0.0, 0.0))
+            zero = np.zeros((len(self.bodies), 3))
+            model.set_body_loads(self._loads, np.tile(np.eye(3), (len(self.bodies), 1, 1)),
+                                 zero, zero)
             self._off = True
             return
         if self._steps % SETTLE_FRAME_EVERY == 0:
@@ -452,14 +458,12 @@ class SettleDampers:
             self._frames = [np.atleast_2d(v) for v in self.alignment.frame(s)]
         self._steps += 1
         t, l, u = self._frames
-        _, _, v, w = model.body_kinematics(self.bodies)
+        _, rot, v, w = model.body_kinematics(self.bodies)
         c = f * self._c[:, None]
         forces = -c * (np.einsum("ki,ki->k", v, l)[:, None] * l
                        + np.einsum("ki,ki->k", v, u)[:, None] * u)
         torques = -c * np.einsum("ki,ki->k", w, t)[:, None] * t
-        for k in range(len(self.bodies)):
-            set_point_force(model, self._force[k], forces[k])
-            set_point_torque(model, self._torque[k], torques[k])
+        model.set_body_loads(self._loads, rot, forces, torques)
 
 
 def _vehicle_bodies(wagon: WagonHandle):
@@ -541,7 +545,8 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
         raise InputError(f"{settings.where}: settle_s = {settings.settle_s:g} s is not a whole "
                          f"multiple of output_interval_s = {settings.output_interval_s:g} s")
     model = MbsModel(settings=SolverSettings(step_s=settings.step_s,
-                                             newton_relative_tolerance=NEWTON_RELATIVE_TOLERANCE))
+                                             newton_relative_tolerance=NEWTON_RELATIVE_TOLERANCE,
+                                             newton_contractivity=NEWTON_CONTRACTIVITY))
     # the lead body reaches start_s_m after the settle at the start speed
     lead_s = float(start_s_m) - speed_mps * settings.settle_s
     centres = [lead_s]

@@ -103,6 +103,59 @@ def _track_at(s0, ds, pos, dpos, tan, lat, up, s, origin, frames):  # pragma: no
             frames[k, 2, col] = nz / norm
 
 
+@numba.njit(cache=True)
+def _follow_step(q, qt, index, refs, lateral_offset, limits, s, samples, origin, frames,
+                 ht, elements, rates, rigid, mass_index, speeds):  # pragma: no cover
+    """One step of the anchors (the rails' pre-step in one compiled call).
+
+    Per wheelset ``k``: its centre ``p = ref + q[index[k]]`` in the anchor's track frame
+    (``rel = F^T (p - o)``); returns the first ``k`` whose lateral shift (less the rails' mean
+    lateral offset) leaves ``limits[k]``, else -1, before anything is moved. Then
+    ``s += rel_t``, the centre line and frame at the new ``s`` (:func:`_track_at` on
+    ``samples = (s0, ds, pos, dpos, tan, lat, up)``), the anchors' transforms ``ht``, and on
+    rigid track the frame's yaw rate ``(v . t) kappa(s)`` (``elements`` = start, k0, k1, L of
+    the alignment's elements, its own piecewise-linear curvature law) into ``rates``, under
+    track masses their forward speeds ``v . t`` into ``speeds``.
+    """
+    n = s.size
+    rel_t = np.empty(n)
+    for k in range(n):
+        d0 = refs[k, 0] + q[index[k, 0]] - origin[k, 0]
+        d1 = refs[k, 1] + q[index[k, 1]] - origin[k, 1]
+        d2 = refs[k, 2] + q[index[k, 2]] - origin[k, 2]
+        rel_t[k] = frames[k, 0, 0] * d0 + frames[k, 1, 0] * d1 + frames[k, 2, 0] * d2
+        lateral = (frames[k, 0, 1] * d0 + frames[k, 1, 1] * d1 + frames[k, 2, 1] * d2
+                   - lateral_offset[k])
+        if lateral < limits[k, 0] or lateral > limits[k, 1]:
+            rates[k] = lateral
+            return k
+    for k in range(n):
+        s[k] += rel_t[k]
+    s0, ds, pos, dpos, tan, lat, up = samples
+    _track_at(s0, ds, pos, dpos, tan, lat, up, s, origin, frames)
+    start, k0, k1, length = elements
+    for k in range(n):
+        for i in range(3):
+            # joint axes (up, forward, left) = frame @ JOINT_ROTATION
+            ht[k, i, 0] = frames[k, i, 2]
+            ht[k, i, 1] = frames[k, i, 0]
+            ht[k, i, 2] = frames[k, i, 1]
+            ht[k, i, 3] = origin[k, i]
+        if rigid:
+            j = np.searchsorted(start, s[k], side="right") - 1
+            j = min(max(j, 0), start.size - 1)
+            kappa = k0[j] + (k1[j] - k0[j]) * ((s[k] - start[j]) / length[j])
+            v_t = (qt[index[k, 0]] * frames[k, 0, 0] + qt[index[k, 1]] * frames[k, 1, 0]
+                   + qt[index[k, 2]] * frames[k, 2, 0])
+            rates[k] = v_t * kappa
+        else:
+            for side in range(2):
+                speeds[k, side] = (qt[mass_index[k, side, 0]] * frames[k, 0, 0]
+                                   + qt[mass_index[k, side, 1]] * frames[k, 1, 0]
+                                   + qt[mass_index[k, side, 2]] * frames[k, 2, 0])
+    return -1
+
+
 class _TrackSamples:
     """The alignment sampled every :data:`TRACK_SAMPLE_M` over the stretch the wheelsets use,
     extended by :data:`TRACK_CHUNK_M` when one runs past its end (``Alignment`` itself costs
@@ -136,18 +189,19 @@ class _TrackSamples:
         self.s0 = float(grid[0])
         self.lo, self.hi = float(grid[0]), float(grid[-1])
 
-    def curvature(self, s_m: np.ndarray) -> np.ndarray:
-        """Curvature at route positions ``s_m`` (1/m), the alignment's own piecewise-linear law
-        (:meth:`Alignment.curvature`) evaluated without its per-call checks."""
+    def elements(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The alignment's element starts, end curvatures and lengths (its piecewise-linear
+        curvature law, :meth:`Alignment.curvature`), for :func:`_follow_step`."""
         a = self.alignment
         if self._elements is None:
-            self._elements = (np.asarray(a.element_start_m, dtype=float),
-                              np.asarray(a.curvature0_1pm, dtype=float),
-                              np.asarray(a.curvature1_1pm, dtype=float),
-                              np.asarray(a.element_length_m, dtype=float))
-        start, k0, k1, length = self._elements
-        i = np.clip(np.searchsorted(start, s_m, side="right") - 1, 0, start.size - 1)
-        return k0[i] + (k1[i] - k0[i]) * ((s_m - start[i]) / length[i])
+            self._elements = tuple(np.ascontiguousarray(np.asarray(v, dtype=float)) for v in
+                                   (a.element_start_m, a.curvature0_1pm, a.curvature1_1pm,
+                                    a.element_length_m))
+        return self._elements
+
+    def arrays(self) -> tuple:
+        """``(s0, ds, pos, dpos, tan, lat, up)`` for :func:`_track_at` (current cover)."""
+        return (self.s0, TRACK_SAMPLE_M, self.pos, self.dpos, self.tan, self.lat, self.up)
 
     def at(self, s_m: np.ndarray, origin: np.ndarray, frames: np.ndarray) -> None:
         self.cover(float(s_m.min()), float(s_m.max()))
@@ -381,46 +435,45 @@ class Rails:
         q, qt = self.model.step_coordinates()
         if self._index is None or self._index.shape[0] != len(self._nodes):
             self._step_indices()
-        p = self._ref_array + q[self._index]
-        rel = np.einsum("kji,kj->ki", self._frames, p - self._origin)
-        lateral = rel[:, 1]
+            self._rates = np.zeros(len(self._nodes))
+            self._speeds = np.zeros((len(self._nodes), 2))
         if self.irregularity is not None:
             # the contact table is relative to the rails: take off their mean lateral offset
             # (last step's values, 1 cm behind), else a wheelset following an alignment
             # irregularity of 15 mm counted as derailed at 20 mm off the ideal centre line
-            lateral = lateral - np.array([0.5 * (left[0] + right[0])
-                                          for left, right in self._irr_rows])
-        out = (lateral < self._limits[:, 0]) | (lateral > self._limits[:, 1])
-        if out.any():
-            k = int(np.flatnonzero(out)[0])
-            name = self._wheelsets[k].body.name
-            raise SolverError(f"wheelset '{name}' left the contact table at a lateral shift of "
-                              f"{lateral[k] * 1e3:.1f} mm (range {self._limits[k, 0] * 1e3:.1f} "
-                              f"to {self._limits[k, 1] * 1e3:.1f} mm): flange climbed, derailed")
-        self._s = self._s + rel[:, 0]
-        self._samples.at(self._s, self._origin, self._frames)  # in place: anchors() stays live
-        mbs = self.model.mbs
+            offset = np.array([0.5 * (left[0] + right[0]) for left, right in self._irr_rows])
+        else:
+            offset = np.zeros(len(self._nodes))
+        # the samples cover the coming step's positions (a wheelset moves < 1 m per step)
+        self._samples.cover(float(self._s.min()) - 1.0, float(self._s.max()) + 1.0)
         ht = self._ht
         if ht.shape[0] != self._s.size:
             ht = self._ht = np.tile(np.eye(4), (self._s.size, 1, 1))
-        ht[:, :3, :3] = self._frames @ JOINT_ROTATION
-        ht[:, :3, 3] = self._origin
+        rigid = isinstance(self.support, RigidTrack)
+        bad = _follow_step(q, qt, self._index, self._ref_array, offset, self._limits, self._s,
+                           self._samples.arrays(), self._origin, self._frames, ht,
+                           self._samples.elements(), self._rates, rigid, self._mass_index,
+                           self._speeds)
+        if bad >= 0:
+            name = self._wheelsets[bad].body.name
+            lateral = self._rates[bad]
+            raise SolverError(f"wheelset '{name}' left the contact table at a lateral shift of "
+                              f"{lateral * 1e3:.1f} mm (range {self._limits[bad, 0] * 1e3:.1f} "
+                              f"to {self._limits[bad, 1] * 1e3:.1f} mm): flange climbed, "
+                              "derailed")
+        mbs = self.model.mbs
         for k, marker in enumerate(self._anchors):
             mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
-        tangents = self._frames[:, :, 0]
-        if isinstance(self.support, RigidTrack):
+        if rigid:
             # the ground anchor does not turn with the track: the contact element subtracts
             # the track frame's yaw rate V kappa (about u) from the wheelset's angular velocity
-            kappa = self._samples.curvature(self._s)
-            rates = np.einsum("ki,ki->k", qt[self._index], tangents) * kappa
-            for (left, right), rate in zip(self._irr_rows, rates.tolist()):
+            for (left, right), rate in zip(self._irr_rows, self._rates.tolist()):
                 left[5] = rate
                 right[5] = rate
         else:
-            speeds = np.einsum("kji,ki->kj", qt[self._mass_index], tangents).tolist()
-            for (left, right), (v_left, v_right) in zip(self._irr_rows, speeds):
+            for (left, right), (v_left, v_right) in zip(self._irr_rows, self._speeds.tolist()):
                 left[4] = v_left
                 right[4] = v_right
 

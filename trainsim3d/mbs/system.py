@@ -79,7 +79,9 @@ class SolverSettings:
     to the 5 digits printed (55.886 kN). ``spectral_radius`` is generalized-alpha's numerical
     damping at infinite frequency. ``connector_jacobian_numerical`` sets Exudyn's numerical
     differentiation of connectors (no effect measured on the contact connectors).
-    ``compiled_laws``: nonlinear suspension laws as Exudyn symbolic user functions (evaluated
+    ``newton_contractivity``: modified Newton takes a new Jacobian when an iteration reduces
+    the residual by less than this factor (Exudyn's ``modifiedNewtonContractivity``, default
+    0.5). ``compiled_laws``: nonlinear suspension laws as Exudyn symbolic user functions (evaluated
     without Python; :mod:`trainsim3d.mbs.connectors`), else as Python user functions.
     """
 
@@ -88,6 +90,7 @@ class SolverSettings:
     newton_relative_tolerance: float = 1e-6
     newton_absolute_tolerance: float = 1e-4
     newton_max_iterations: int = 25
+    newton_contractivity: float = 0.5
     connector_jacobian_numerical: bool = False
     check_finite_every: int = 20
     compiled_laws: bool = True
@@ -99,6 +102,9 @@ class SolverSettings:
         if not (0.0 <= self.spectral_radius <= 1.0):
             raise InputError(f"3-D solver spectral_radius = {self.spectral_radius!r} is not "
                              "valid; expected 0..1")
+        if not (0.0 < self.newton_contractivity < 1.0):
+            raise InputError(f"3-D solver newton_contractivity = {self.newton_contractivity!r} "
+                             "is not valid; expected a number between 0 and 1")
         if self.check_finite_every < 1:
             raise InputError("3-D solver check_finite_every must be at least 1 step")
 
@@ -287,6 +293,26 @@ class MbsModel:
             forceUserFunction=lambda mbs, t, index, q, q_t: function(t, np.asarray(q),
                                                                       np.asarray(q_t))))
 
+    def add_body_loads(self, bodies: Sequence[BodyHandle]) -> int:
+        """Forces and moments on several bodies' centres, set as one vector each step with
+        :meth:`set_body_loads` (one ``ObjectGenericODE2`` without matrices: one Exudyn call
+        per step for all of them, where a load per body and direction took one call each;
+        measured 25 against 100 us per step for 21 bodies). Returns its index (mbs/ only)."""
+        empty = exu.MatrixContainer()
+        self._assembled = False
+        return int(self._mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=[b._node for b in bodies], massMatrix=empty, stiffnessMatrix=empty,
+            dampingMatrix=empty, forceVector=[0.0] * (6 * len(bodies)))))
+
+    def set_body_loads(self, loads: int, rotations: np.ndarray, forces_n: np.ndarray,
+                       moments_nm: np.ndarray) -> None:
+        """Set the global forces ``(n, 3)`` and global moments ``(n, 3)`` of :meth:`add_body_loads`
+        for the coming step; ``rotations`` ``(n, 3, 3)`` are the bodies' current rotation
+        matrices (the element takes the moment in body axes, ``R^T M``)."""
+        body_moments = np.einsum("kji,kj->ki", rotations, moments_nm)
+        vector = np.concatenate([forces_n, body_moments], axis=1)
+        self._mbs.SetObjectParameter(loads, "forceVector", vector.ravel().tolist())
+
     def reference_coordinates(self, body: BodyHandle) -> np.ndarray:
         """Reference position (3) and rotation vector (3) of a body's node."""
         return np.asarray(self._mbs.GetNodeParameter(body._node, "referenceCoordinates"),
@@ -417,6 +443,7 @@ class MbsModel:
         ti.newton.relativeTolerance = s.newton_relative_tolerance
         ti.newton.absoluteTolerance = s.newton_absolute_tolerance
         ti.newton.maxIterations = s.newton_max_iterations
+        ti.newton.modifiedNewtonContractivity = s.newton_contractivity
         ti.newton.numericalDifferentiation.forODE2Connectors = s.connector_jacobian_numerical
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ss.parallel.numberOfThreads = 1
@@ -464,6 +491,17 @@ class MbsModel:
             self._in_hooks = False
             self._coordinates = None
         return self._stop_reason is None
+
+    def solver_statistics(self) -> dict[str, int]:
+        """Counters of the last solve: ``steps``, ``newton_iterations`` and ``jacobians``
+        (Jacobian updates of the modified Newton method), all over the whole solve."""
+        solver = self._mbs.sys.get("dynamicSolver")
+        if solver is None:
+            return {"steps": 0, "newton_iterations": 0, "jacobians": 0}
+        it = solver.it
+        return {"steps": int(it.currentStepIndex) - 1 if it.currentStepIndex > 0 else 0,
+                "newton_iterations": int(it.newtonStepsCount),
+                "jacobians": int(it.newtonJacobiCount)}
 
     def solve(self, end_time_s: float) -> None:
         """Integrate from t = 0 to *end_time_s* with the fixed-step generalized-alpha solver.
