@@ -2,6 +2,10 @@
 
 The 3-D wagon builders (:mod:`trainsim3d.mbs.bogie`) evaluate these laws inside their
 connectors; they live here so that they can be tested against hand calculations on their own.
+Each law is written once over the elementary functions of a :class:`ScalarOps` (``sqrt``,
+``maximum``, ``minimum``, ``where``): with :data:`FLOAT_OPS` (the default) it is plain Python
+arithmetic, with :data:`NUMPY_OPS` element-wise on arrays, and the 3-D elements call the very
+same functions once on Exudyn's symbolic scalars to compile them (no second copy of a law).
 
 Friction wedge (variable-friction snubber)
     A massless wedge sits between the bolster's sloped pocket face (angle ``theta`` from the

@@ -3,7 +3,10 @@
 Each wheel is an ``ObjectConnectorRigidBodySpringDamper`` between its rail marker (a ground
 anchor following the track, or the rail mass of :mod:`trainsim3d.mbs.rails`) and the wheelset
 centre, whose user function computes the whole contact force and moment of that wheel with a
-compiled (numba) kernel. The force is evaluated at every Newton iteration, and Exudyn
+compiled (numba) kernel; on rigid track both wheels of a wheelset share one connector, and its
+user function makes one compiled call for both (:func:`_wheels_kernel`: measured on a loaded
+machine, 22 -> 14 us per connector call, the dispatch of the kernel's 21 arguments having cost
+about as much as the kernel). The force is evaluated at every Newton iteration, and Exudyn
 differentiates the connector numerically when it updates its (modified-Newton) Jacobian
 (measured: about 13 extra calls per update), so normal contact, flange contact and creep all sit
 inside the generalized-alpha solve (the explicit alternative below is unstable, this is not).
