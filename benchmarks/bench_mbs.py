@@ -15,18 +15,37 @@ Target (issue 10): at most 2 s of wall time per simulated second on one core, ai
 machine is shared by several engineers: timings are inflated by their load; the load average
 is printed with the result.
 
-Measured 2026-12-15 (shared 2-core machine, load average 3-4, so inflated), per simulated s:
+Measured 2026-12-21 on the shared 2-core machine at load averages of 13-20 (other engineers'
+test suites), ``main`` at d32857c against this version run one after the other, CPU seconds per
+simulated second (the wall times were 3-6 times the CPU times and say nothing at that load):
 
-| support        | bodies | wall (s) | CPU (s) | in contact user functions     |
-|----------------|--------|----------|---------|-------------------------------|
-| zhai_ballasted | 105    | 8.0      | 7.0     | 11 % of wall, 2.7 us per call |
-| rigid          | 33     | 5.8      | 4.0     | 14 % of wall, 6.8 us per call |
+| support        | bodies | main CPU | now CPU | Newton it./step | Jacobians/step | contact calls |
+|----------------|--------|----------|---------|-----------------|----------------|---------------|
+| rigid          | 33     | 9.46     | 3.5-4.4 | 2.76 (3.7)      | 0.031 (0.019)  | 150k (184k)   |
+| rigid, --fast  | 33     |          | 3.49    | 2.76            | 0.031          | 150k          |
+| zhai_ballasted | 105    | 13.97    | 9.67    | 3.16            | 0.082          | 448k (465k)   |
 
-Not met: 2-4x the limit in CPU time. The contact elements are a small share; Exudyn's residual
-evaluations (every Python user-function element of the suspension and the contact, called in
-each of about 3 Newton iterations per step) and the numerical Jacobians of those elements are
-most of it. Newton's relative tolerance was raised to 1e-4 for consists (6.1 -> 3.3 iterations
-per step, 9.4 -> 6.5 CPU s on zhai_ballasted; see trainsim3d.mbs.consist).
+(main's values in brackets; on an idle machine main took 12.34 CPU s per simulated second on
+zhai_ballasted.) What changed, measured one at a time in one process on rigid track: the
+wedges, centre plates and side bearings as Exudyn symbolic user functions instead of Python
+ones (-28 %: 8-14 us per Python evaluation with Exudyn's argument conversion against 1.5-3 us),
+the per-step hooks (rails, settle dampers) from one coordinate read in vectorised/compiled
+code (rails 0.8 -> 0.25 s/s, settle dampers 0.8 -> 0.3 s/s), one compiled call per contact
+connector (22 -> 14 us per call), Newton's Jacobian-update threshold 0.2 (3.7 -> 2.7
+iterations per step; trainsim3d.mbs.consist). Results unchanged: the lead wheel's Q and Y
+equal to 7 digits before the Newton change, within 5e-5 after it.
+
+Not met: about 3.5 CPU s per simulated second on rigid track against the limit of 2 (wall
+time on one free core would be about the CPU time). Where the rest goes (rigid, Exudyn's
+timers and hook timers): the 12 contact connectors' Python user functions and Exudyn's
+conversion of their arguments (about a third), the symbolic suspension elements (about 0.6 s/s:
+their expression trees re-evaluate shared sub-expressions such as the centre plate's vertical
+force), the Python pre-step hooks (about a quarter: rails, settle dampers, speed controller,
+samplers), the rest Exudyn's own residual and Jacobian work. On zhai_ballasted the 24
+per-wheel contact connectors between two bodies cost 25 calls per Jacobian each, and Jacobians
+are 2.6 times as frequent. Next levers, not done: the contact as one generic ODE2 element per
+wheelset (no connector argument conversion, 37 instead of 50 calls per Jacobian on track
+masses), shorter symbolic trees, fewer Python hooks.
 """
 
 from __future__ import annotations

@@ -13,6 +13,20 @@ Prints per variant the bodies, wall and CPU seconds per simulated second (settle
 and the final coupler force and swing angles. Target (issue 11): the window with couplers and
 brake shoes within 2 s of wall time per simulated second, aim 1 s. The machine is shared:
 timings are inflated by the load, printed with the result.
+
+Measured 2026-12-21 at load averages 12-14 on the 2 cores (CPU s per simulated second; the
+wall times were 5-15 times larger and say nothing at that load):
+
+| variant          | main d32857c | suspension compiled | + shoes compiled |
+|------------------|--------------|---------------------|------------------|
+| joins            | 8.54         | 3.53                | 4.75             |
+| couplers + shoes | 12.86        | 7.23                | 8.33             |
+
+(the last two columns are separate runs 20 minutes apart at changing load: compare within a
+column; the shoes' share fell from 2.05 to 1.75 times the joins' cost.) Not met: the window
+with couplers and shoes costs about 1.8-2 times the window with joins, itself above the
+limit. What is left of the difference: the shoes' pre-step update (per wheelset, four output
+reads per shoe and the law in Python each step), the couplers' Python elements and hooks.
 """
 
 from __future__ import annotations

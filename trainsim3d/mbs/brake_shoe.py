@@ -59,7 +59,9 @@ import exudyn.itemInterface as eii
 from trainsim3d.errors import InputError
 from trainsim3d.forces.brakes import BLOCK_FRICTION_LAWS, FILLING_CURVES, block_friction, \
     fill_toward
+from trainsim3d.forces.suspension import FLOAT_OPS
 from trainsim3d.mbs.bogie import SIDES, axle_frame
+from trainsim3d.mbs.connectors import compiled_user_function
 from trainsim3d.mbs.system import BodyHandle, MbsModel
 from trainsim3d.mbs.wheelset import WheelsetHandle
 from trainsim3d.params.mbs import BrakeShoeData
@@ -154,6 +156,22 @@ class _ShoeState:
         self.work_j = 0.0
 
 
+class _SymbolicShoeState:
+    """The per-step values of :class:`_ShoeState` as named leaves of Exudyn's symbolic
+    expressions: the compiled shoe elements read them, :meth:`copy_from` sets them each step."""
+
+    def __init__(self, name: str) -> None:
+        real = exu.symbolic.Real
+        self.normal_n = real(f"{name}_normal_n", 0.0)
+        self.share_n = real(f"{name}_share_n", 0.0)
+        self.mu = real(f"{name}_mu", 0.0)
+
+    def copy_from(self, state: _ShoeState) -> None:
+        self.normal_n.SetValue(state.normal_n)
+        self.share_n.SetValue(state.share_n)
+        self.mu.SetValue(state.mu)
+
+
 @dataclass(frozen=True)
 class BrakeShoeHandle:
     """The shoes of one wheelset (``v{V}_ws{W}``)."""
@@ -223,24 +241,28 @@ class _ShoeLaw:
         self.half_spacing_m = half_spacing_m
         self.v_reg = data.regularisation_speed_mps
 
-    def forces(self, d, phi, v, omega):
+    def forces(self, d, phi, v, omega, ops=FLOAT_OPS, state=None):
         """``(normal N, friction vector on the wheel, arm)`` (N, N, m) in element axes.
 
-        Plain scalar arithmetic (no numpy per call): the law runs in every Newton iteration
-        and Jacobian column of 24 elements per wagon.
+        ``state`` holds the step's ``normal_n``, ``share_n`` and ``mu`` (this shoe's
+        :class:`_ShoeState` if None; the symbolic leaves for the compiled element, with
+        ``ops`` :data:`~trainsim3d.mbs.connectors.SYMBOLIC_OPS`). Plain scalar arithmetic (no
+        numpy per call). Without shoe force (``N0 = 0``, and then ``|share| <= N0`` is 0) the
+        normal force and the friction are zero.
         """
-        n0 = self.state.normal_n
-        if n0 <= 0.0:
-            return 0.0, (0.0, 0.0, 0.0), self.arm
-        normal = n0 + self.side_sign * self.state.share_n  # the beam's split, per step
+        state = self.state if state is None else state
+        if ops is FLOAT_OPS:
+            v = [float(x) for x in v]
+            omega = [float(x) for x in omega]
+        normal = state.normal_n + self.side_sign * state.share_n  # the beam's split, per step
         # sliding of the wheel surface at the shoe, in the shoe's tangent plane (y, z): the
         # normal is along x, so the x component is left out
         ax, _, az = self.arm
-        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
-        sy = float(v[1]) + wz * ax - wx * az
-        sz = float(v[2]) + wx * 0.0 - wy * ax
-        speed = math.sqrt(sy * sy + sz * sz)
-        scale = -self.state.mu * normal / max(speed, self.v_reg)
+        wx, wy, wz = omega[0], omega[1], omega[2]
+        sy = v[1] + wz * ax - wx * az
+        sz = v[2] - wy * ax
+        speed = ops.sqrt(sy * sy + sz * sz)
+        scale = -state.mu * normal / ops.maximum(speed, self.v_reg)
         return normal, (0.0, scale * sy, scale * sz), self.arm
 
     def approach_m(self, d, phi) -> float:
@@ -249,8 +271,8 @@ class _ShoeLaw:
         along = float(d[0]) + self.side_sign * self.half_spacing_m * float(phi[1])
         return self.inward_sign * along
 
-    def element_law(self, d, phi, v, omega):
-        normal, (_, fy, fz), (ax, ay, az) = self.forces(d, phi, v, omega)
+    def element_law(self, d, phi, v, omega, ops=FLOAT_OPS, state=None):
+        normal, (_, fy, fz), (ax, ay, az) = self.forces(d, phi, v, omega, ops, state)
         # force on the wheel: the normal pushes it outward (-s_in x) plus the friction;
         # the wheelset (marker 1) receives minus the returned spring force and torque
         fx = -self.inward_sign * normal
@@ -281,6 +303,10 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
         raise InputError(f"brake shoes of {wheelset.body.name}: inward_sign {inward_sign!r}; "
                          "expected -1 (front wheelset of a bogie) or +1 (rear)")
     state = _ShoeState()
+    # compiled elements (SolverSettings.compiled_laws) read the step's values from symbolic
+    # leaves, set from the state each step
+    compiled = (_SymbolicShoeState(wheelset.body.name) if model.settings.compiled_laws
+                else None)
     rot = model.rotation(wheelset.body)
     # the wheelset's track frame as built: its body axes before any spin
     frame = axle_frame(rot)
@@ -295,10 +321,15 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
                                f_rot.T @ frame)
         m1 = model.body_marker(wheelset.body, (0.0, 0.0, 0.0), rot.T @ frame)
 
-        def user_function(mbs, t, item, displacement, rotation, velocity, angular_velocity,
-                          stiffness, damping, rot_j0, rot_j1, offset, law=law):
-            return [float(x) for x in law.element_law(displacement, rotation, velocity,
-                                                       angular_velocity)]
+        if compiled is not None:
+            user_function = compiled_user_function(
+                model, lambda d, phi, v, w, ops, law=law: law.element_law(d, phi, v, w, ops,
+                                                                          compiled))
+        else:
+            def user_function(mbs, t, item, displacement, rotation, velocity, angular_velocity,
+                              stiffness, damping, rot_j0, rot_j1, offset, law=law):
+                return [float(x) for x in law.element_law(displacement, rotation, velocity,
+                                                           angular_velocity)]
 
         zero = np.zeros((6, 6)).tolist()
         elements.append(int(model.mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
@@ -332,6 +363,8 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
         sliding_kmh = 3.6 * abs(float(kinematics[0][3][2])) * wheelset.radius_m
         state.mu = float(block_friction(law_code, state.normal_n / 1000.0, sliding_kmh,
                                         brake.friction_constant))
+        if compiled is not None:
+            compiled.copy_from(state)
         state.power_w = power(kinematics)  # the start of the new step, with its forces
 
     model.add_pre_step(update)

@@ -119,7 +119,7 @@ def add_spring_damper(model: MbsModel, bodies: tuple[BodyHandle | None, BodyHand
                   damping=_matrix(damping, "damping", name))
     if law is not None:
         if model.settings.compiled_laws:
-            kwargs["springForceTorqueUserFunction"] = _symbolic_function(model, law)
+            kwargs["springForceTorqueUserFunction"] = compiled_user_function(model, law)
         else:
             def user_function(mbs, t, item, displacement, rotation, velocity, angular_velocity,
                               stiffness, damping, rot_j0, rot_j1, offset):
@@ -130,9 +130,11 @@ def add_spring_damper(model: MbsModel, bodies: tuple[BodyHandle | None, BodyHand
     return ConnectorHandle(name=name, _object=int(obj))
 
 
-def _symbolic_function(model: MbsModel, law: ConnectorLaw):
-    """The law recorded as Exudyn's symbolic ``springForceTorqueUserFunction`` (kept alive by
-    the model: the expression tree must outlive the element)."""
+def compiled_user_function(model: MbsModel, law: ConnectorLaw):
+    """The law recorded as Exudyn's symbolic ``springForceTorqueUserFunction`` of an
+    ``ObjectConnectorRigidBodySpringDamper`` (kept alive by the model: the expression tree
+    must outlive the element). Values that change from step to step enter the law as named
+    ``exudyn.symbolic.Real`` leaves whose ``SetValue`` the element sees at once."""
     def recorded(mbs, t, itemNumber, displacement, rotation, velocity, angularVelocity,
                  stiffness, damping, rotJ0, rotJ1, offset):
         return [value for value in law(displacement, rotation, velocity, angularVelocity,

@@ -26,8 +26,10 @@ BLOCK_N, MU = 18500.0, 0.30
 K_C = 2.0e7
 
 
-def _rig(*, braked: bool, spin_radps: float, yaw_torque_nm: float = 0.0):
-    model = MbsModel(settings=SolverSettings(newton_absolute_tolerance=1e-2))
+def _rig(*, braked: bool, spin_radps: float, yaw_torque_nm: float = 0.0,
+         compiled: bool = True):
+    model = MbsModel(settings=SolverSettings(newton_absolute_tolerance=1e-2,
+                                             compiled_laws=compiled))
     rot = np.eye(3)
     body = model.add_rigid_body("v1_ws1", mass_kg=1200.0, inertia_kgm2=(700.0, SPIN_I, 700.0),
                                 position_m=(0.0, 0.0, RADIUS_M), rotation=rot,
@@ -91,6 +93,23 @@ def test_braking_moment_spin_down_and_work_balance():
     strain = 0.5 * (2.0 * BLOCK_N) ** 2 / (2.0 * PRIMARY_X_N_PER_M)
     assert shoes.work_j + strain == pytest.approx(removed, rel=1e-2)
     assert removed > 1e3
+
+
+def test_compiled_shoes_equal_the_python_shoes():
+    """The shoes as symbolic elements (the same law recorded once, the step's shoe force,
+    share and friction as symbolic leaves) run as the Python elements do: a braked, yawed
+    spin-down gives the same spin, yaw and shoe work to round-off amplified over 800 steps
+    (1e-9 relative)."""
+    out = {}
+    for compiled in (True, False):
+        model, ws, shoes = _rig(braked=True, spin_radps=20.0, yaw_torque_nm=2000.0,
+                                compiled=compiled)
+        model.solve(0.4)
+        w = model.rotation(ws.body).T @ model.angular_velocity(ws.body)
+        r = model.rotation(ws.body)
+        out[compiled] = (float(w[1]), math.atan2(-r[0, 1], r[1, 1]), shoes.work_j)
+    assert out[True] == pytest.approx(out[False], rel=1e-9)
+    assert out[True][2] > 1e3  # the shoes worked
 
 
 def test_shoes_restrain_wheelset_yaw_in_proportion_to_contact_stiffness():
