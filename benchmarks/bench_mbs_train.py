@@ -72,7 +72,10 @@ def _run(variant: str, settle_s: float, duration_s: float) -> dict[str, str]:
     simulated = settle_s + duration_s
     stats = consist.model.solver_statistics()
     steps = max(stats["steps"], 1)
-    row = {"variant": variant, "bodies": str(consist.n_bodies), "build s": f"{built:.1f}",
+    row = {"variant": variant, "bodies": str(consist.n_bodies),
+           "contacts": str(consist.n_contacts),
+           "step, integrator": f"{settings.step_s:g} s gen-alpha",
+           "build s": f"{built:.1f}",
            "wall s/s": f"{wall / simulated:.2f}", "CPU s/s": f"{cpu / simulated:.2f}",
            "Newton it./step": f"{stats['newton_iterations'] / steps:.2f}",
            "Jacobians/step": f"{stats['jacobians'] / steps:.3f}",
