@@ -15,15 +15,16 @@ Target (issue 10): at most 2 s of wall time per simulated second on one core, ai
 machine is shared by several engineers: timings are inflated by their load; the load average
 is printed with the result.
 
-Measured 2026-12-21 on the shared 2-core machine at load averages of 13-20 (other engineers'
-test suites), ``main`` at d32857c against this version run one after the other, CPU seconds per
-simulated second (the wall times were 3-6 times the CPU times and say nothing at that load):
+Measured 2026-12-21 on the shared 2-core machine at load averages 5-7 (other engineers' test
+suites), ``main`` at d32857c and this version run one after the other, CPU seconds per
+simulated second (wall times were about twice the CPU times at that load; on a free core they
+would be about equal):
 
 | support        | bodies | main CPU | now CPU | Newton it./step | Jacobians/step | contact calls |
 |----------------|--------|----------|---------|-----------------|----------------|---------------|
-| rigid          | 33     | 9.46     | 3.5-4.4 | 2.76 (3.7)      | 0.031 (0.019)  | 150k (184k)   |
-| rigid, --fast  | 33     |          | 3.49    | 2.76            | 0.031          | 150k          |
-| zhai_ballasted | 105    | 13.97    | 9.67    | 3.16            | 0.082          | 448k (465k)   |
+| rigid          | 33     | 5.06     | 2.11    | 2.76 (3.7)      | 0.031 (0.019)  | 150k (184k)   |
+| rigid, --fast  | 33     |          | 2.17    | 2.76            | 0.031          | 150k          |
+| zhai_ballasted | 105    | 10.03    | 6.86    | 3.16            | 0.082          | 448k (465k)   |
 
 (main's values in brackets; on an idle machine main took 12.34 CPU s per simulated second on
 zhai_ballasted.) What changed, measured one at a time in one process on rigid track: the
@@ -35,10 +36,13 @@ connector (22 -> 14 us per call), Newton's Jacobian-update threshold 0.2 (3.7 ->
 iterations per step; trainsim3d.mbs.consist). Results unchanged: the lead wheel's Q and Y
 equal to 7 digits before the Newton change, within 5e-5 after it.
 
-Not met: about 3.5 CPU s per simulated second on rigid track against the limit of 2 (wall
-time on one free core would be about the CPU time). Where the rest goes (rigid, Exudyn's
-timers and hook timers): the 12 contact connectors' Python user functions and Exudyn's
-conversion of their arguments (about a third), the symbolic suspension elements (about 0.6 s/s:
+Earlier the same day at load 13-20: rigid 9.46 -> 3.5-4.4, zhai_ballasted 13.97 -> 9.67.
+Not met: about 2.1 CPU s per simulated second on rigid track against the limit of 2 (so about
+2 s of wall time on a free core, the limit itself; target 1 not met), 6.9 with track masses.
+``--fast`` (Exudyn without range checks) made no difference measurable at this load. Where
+the rest goes (rigid, Exudyn's timers and hook timers, measured at load 8-11): the 12 contact
+connectors' Python user functions and Exudyn's conversion of their arguments (about a third),
+the symbolic suspension elements (1.5-3 us per evaluation, about 150 evaluations per step:
 their expression trees re-evaluate shared sub-expressions such as the centre plate's vertical
 force), the Python pre-step hooks (about a quarter: rails, settle dampers, speed controller,
 samplers), the rest Exudyn's own residual and Jacobian work. On zhai_ballasted the 24

@@ -14,19 +14,18 @@ and the final coupler force and swing angles. Target (issue 11): the window with
 brake shoes within 2 s of wall time per simulated second, aim 1 s. The machine is shared:
 timings are inflated by the load, printed with the result.
 
-Measured 2026-12-21 at load averages 12-14 on the 2 cores (CPU s per simulated second; the
-wall times were 5-15 times larger and say nothing at that load):
+Measured 2026-12-21, CPU s per simulated second (main d32857c and this version one after the
+other at load 5-6; wall times 1.05-2 times the CPU times):
 
-| variant          | main d32857c | suspension compiled | + shoes compiled |
-|------------------|--------------|---------------------|------------------|
-| joins            | 8.54         | 3.53                | 4.75             |
-| couplers + shoes | 12.86        | 7.23                | 8.33             |
+| variant          | main d32857c | now  |
+|------------------|--------------|------|
+| joins            | 5.33         | 2.51 |
+| couplers + shoes | 8.78         | 5.18 |
 
-(the last two columns are separate runs 20 minutes apart at changing load: compare within a
-column; the shoes' share fell from 2.05 to 1.75 times the joins' cost.) Not met: the window
-with couplers and shoes costs about 1.8-2 times the window with joins, itself above the
-limit. What is left of the difference: the shoes' pre-step update (per wheelset, four output
-reads per shoe and the law in Python each step), the couplers' Python elements and hooks.
+Not met: the window with couplers and shoes costs about twice the window with joins, itself
+at the limit. The suspension and the shoes' elements are compiled (symbolic user functions);
+what is left of the difference: the shoes' pre-step update (per wheelset, four output reads
+per shoe and the law in Python each step) and the couplers' Python elements and hooks.
 """
 
 from __future__ import annotations
