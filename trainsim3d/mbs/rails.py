@@ -103,6 +103,59 @@ def _track_at(s0, ds, pos, dpos, tan, lat, up, s, origin, frames):  # pragma: no
             frames[k, 2, col] = nz / norm
 
 
+@numba.njit(cache=True)
+def _follow_step(q, qt, index, refs, lateral_offset, limits, s, samples, origin, frames,
+                 ht, elements, rates, rigid, mass_index, speeds):  # pragma: no cover
+    """One step of the anchors (the rails' pre-step in one compiled call).
+
+    Per wheelset ``k``: its centre ``p = ref + q[index[k]]`` in the anchor's track frame
+    (``rel = F^T (p - o)``); returns the first ``k`` whose lateral shift (less the rails' mean
+    lateral offset) leaves ``limits[k]``, else -1, before anything is moved. Then
+    ``s += rel_t``, the centre line and frame at the new ``s`` (:func:`_track_at` on
+    ``samples = (s0, ds, pos, dpos, tan, lat, up)``), the anchors' transforms ``ht``, and on
+    rigid track the frame's yaw rate ``(v . t) kappa(s)`` (``elements`` = start, k0, k1, L of
+    the alignment's elements, its own piecewise-linear curvature law) into ``rates``, under
+    track masses their forward speeds ``v . t`` into ``speeds``.
+    """
+    n = s.size
+    rel_t = np.empty(n)
+    for k in range(n):
+        d0 = refs[k, 0] + q[index[k, 0]] - origin[k, 0]
+        d1 = refs[k, 1] + q[index[k, 1]] - origin[k, 1]
+        d2 = refs[k, 2] + q[index[k, 2]] - origin[k, 2]
+        rel_t[k] = frames[k, 0, 0] * d0 + frames[k, 1, 0] * d1 + frames[k, 2, 0] * d2
+        lateral = (frames[k, 0, 1] * d0 + frames[k, 1, 1] * d1 + frames[k, 2, 1] * d2
+                   - lateral_offset[k])
+        if lateral < limits[k, 0] or lateral > limits[k, 1]:
+            rates[k] = lateral
+            return k
+    for k in range(n):
+        s[k] += rel_t[k]
+    s0, ds, pos, dpos, tan, lat, up = samples
+    _track_at(s0, ds, pos, dpos, tan, lat, up, s, origin, frames)
+    start, k0, k1, length = elements
+    for k in range(n):
+        for i in range(3):
+            # joint axes (up, forward, left) = frame @ JOINT_ROTATION
+            ht[k, i, 0] = frames[k, i, 2]
+            ht[k, i, 1] = frames[k, i, 0]
+            ht[k, i, 2] = frames[k, i, 1]
+            ht[k, i, 3] = origin[k, i]
+        if rigid:
+            j = np.searchsorted(start, s[k], side="right") - 1
+            j = min(max(j, 0), start.size - 1)
+            kappa = k0[j] + (k1[j] - k0[j]) * ((s[k] - start[j]) / length[j])
+            v_t = (qt[index[k, 0]] * frames[k, 0, 0] + qt[index[k, 1]] * frames[k, 1, 0]
+                   + qt[index[k, 2]] * frames[k, 2, 0])
+            rates[k] = v_t * kappa
+        else:
+            for side in range(2):
+                speeds[k, side] = (qt[mass_index[k, side, 0]] * frames[k, 0, 0]
+                                   + qt[mass_index[k, side, 1]] * frames[k, 1, 0]
+                                   + qt[mass_index[k, side, 2]] * frames[k, 2, 0])
+    return -1
+
+
 class _TrackSamples:
     """The alignment sampled every :data:`TRACK_SAMPLE_M` over the stretch the wheelsets use,
     extended by :data:`TRACK_CHUNK_M` when one runs past its end (``Alignment`` itself costs
@@ -112,6 +165,7 @@ class _TrackSamples:
         self.alignment = alignment
         self.lo = math.inf
         self.hi = -math.inf
+        self._elements = None
 
     def cover(self, s_min: float, s_max: float) -> None:
         if self.lo <= s_min and s_max <= self.hi:
@@ -134,6 +188,20 @@ class _TrackSamples:
         self.tan, self.lat, self.up = (np.ascontiguousarray(v) for v in (t, l, u))
         self.s0 = float(grid[0])
         self.lo, self.hi = float(grid[0]), float(grid[-1])
+
+    def elements(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The alignment's element starts, end curvatures and lengths (its piecewise-linear
+        curvature law, :meth:`Alignment.curvature`), for :func:`_follow_step`."""
+        a = self.alignment
+        if self._elements is None:
+            self._elements = tuple(np.ascontiguousarray(np.asarray(v, dtype=float)) for v in
+                                   (a.element_start_m, a.curvature0_1pm, a.curvature1_1pm,
+                                    a.element_length_m))
+        return self._elements
+
+    def arrays(self) -> tuple:
+        """``(s0, ds, pos, dpos, tan, lat, up)`` for :func:`_track_at` (current cover)."""
+        return (self.s0, TRACK_SAMPLE_M, self.pos, self.dpos, self.tan, self.lat, self.up)
 
     def at(self, s_m: np.ndarray, origin: np.ndarray, frames: np.ndarray) -> None:
         self.cover(float(s_m.min()), float(s_m.max()))
@@ -160,9 +228,14 @@ class WheelsetSeat:
 
     def irregularity(self, side: str) -> np.ndarray:
         """The live array of a wheel's rail: irregularity ``(lateral, vertical, d lateral/ds,
-        d vertical/ds)`` and the forward speed of its track mass (0 on rigid track), which the
-        contact element adds back: the rail's material does not move along the track."""
+        d vertical/ds)``, the forward speed of its track mass (0 on rigid track), which the
+        contact element adds back (the rail's material does not move along the track), and
+        the yaw rate of the track frame at a ground anchor (0 under track masses)."""
         return self._irregularity[side]
+
+    def irregularity_rows(self) -> np.ndarray:
+        """Both rails' live arrays as the rows ``(left, right)`` of one ``(2, 6)`` array."""
+        return self._irregularity["rows"]
 
 
 class Rails:
@@ -206,6 +279,8 @@ class Rails:
         self._samples = _TrackSamples(alignment)
         self._ht = np.zeros((0, 4, 4))
         self._index: np.ndarray | None = None
+        self._mass_index = np.zeros((0, 2, 3), dtype=int)
+        self._irr_rows: list = []
         self._limits = np.zeros((0, 2))
         self._ref_array = np.zeros((0, 3))
         model.add_pre_step(self._update)
@@ -229,7 +304,8 @@ class Rails:
                                                        JOINT_ROTATION)
                 bodies.extend([contact_body, *more])
                 nodes[side] = contact_body._node
-        irr = {side: np.zeros(6) for side in SIDES}
+        rows = np.zeros((2, 6))
+        irr = {"left": rows[0], "right": rows[1], "rows": rows}
         if not isinstance(self.support, RigidTrack):
             for side in SIDES:
                 irr[side][4] = float(speed @ rot[:, 0])
@@ -341,62 +417,65 @@ class Rails:
         raise InputError(f"Rails: support model {type(sup).__name__} is not supported")
 
     # --- per step ---
-    def _positions(self) -> np.ndarray:
-        mbs = self.model.mbs
-        q = np.asarray(mbs.systemData.GetODE2Coordinates())
-        if self._index is None or self._index.shape[0] != len(self._nodes):
-            self._index = np.array([mbs.GetNodeODE2Index(n) + np.arange(3) for n in self._nodes])
-            self._ref_array = np.array(self._refs)
-        return self._ref_array + q[self._index]
+    def _step_indices(self) -> None:
+        """Coordinate indices of the wheelsets' and contact track masses' positions (cached)."""
+        model = self.model
+        mbs = model.mbs
+        self._index = np.array([mbs.GetNodeODE2Index(n) + np.arange(3) for n in self._nodes])
+        self._ref_array = np.array(self._refs)
+        if not isinstance(self.support, RigidTrack):
+            self._mass_index = np.array([[mbs.GetNodeODE2Index(seat._contact_nodes[side])
+                                          + np.arange(3) for side in SIDES]
+                                         for seat in self._seats])
+        self._irr_rows = [[seat.irregularity(side) for side in SIDES] for seat in self._seats]
 
     def _update(self, _t_s: float) -> None:
         if not self._nodes:
             return
-        p = self._positions()
-        rel = np.einsum("kji,kj->ki", self._frames, p - self._origin)
-        lateral = rel[:, 1]
+        q, qt = self.model.step_coordinates()
+        if self._index is None or self._index.shape[0] != len(self._nodes):
+            self._step_indices()
+            self._rates = np.zeros(len(self._nodes))
+            self._speeds = np.zeros((len(self._nodes), 2))
         if self.irregularity is not None:
             # the contact table is relative to the rails: take off their mean lateral offset
             # (last step's values, 1 cm behind), else a wheelset following an alignment
             # irregularity of 15 mm counted as derailed at 20 mm off the ideal centre line
-            lateral = lateral - np.array([0.5 * (seat.irregularity("left")[0]
-                                                 + seat.irregularity("right")[0])
-                                          for seat in self._seats])
-        out = (lateral < self._limits[:, 0]) | (lateral > self._limits[:, 1])
-        if out.any():
-            k = int(np.flatnonzero(out)[0])
-            name = self._wheelsets[k].body.name
-            raise SolverError(f"wheelset '{name}' left the contact table at a lateral shift of "
-                              f"{lateral[k] * 1e3:.1f} mm (range {self._limits[k, 0] * 1e3:.1f} "
-                              f"to {self._limits[k, 1] * 1e3:.1f} mm): flange climbed, derailed")
-        self._s = self._s + rel[:, 0]
-        self._samples.at(self._s, self._origin, self._frames)  # in place: anchors() stays live
-        mbs = self.model.mbs
+            offset = np.array([0.5 * (left[0] + right[0]) for left, right in self._irr_rows])
+        else:
+            offset = np.zeros(len(self._nodes))
+        # the samples cover the coming step's positions (a wheelset moves < 1 m per step)
+        self._samples.cover(float(self._s.min()) - 1.0, float(self._s.max()) + 1.0)
         ht = self._ht
         if ht.shape[0] != self._s.size:
             ht = self._ht = np.tile(np.eye(4), (self._s.size, 1, 1))
-        ht[:, :3, :3] = self._frames @ JOINT_ROTATION
-        ht[:, :3, 3] = self._origin
+        rigid = isinstance(self.support, RigidTrack)
+        bad = _follow_step(q, qt, self._index, self._ref_array, offset, self._limits, self._s,
+                           self._samples.arrays(), self._origin, self._frames, ht,
+                           self._samples.elements(), self._rates, rigid, self._mass_index,
+                           self._speeds)
+        if bad >= 0:
+            name = self._wheelsets[bad].body.name
+            lateral = self._rates[bad]
+            raise SolverError(f"wheelset '{name}' left the contact table at a lateral shift of "
+                              f"{lateral * 1e3:.1f} mm (range {self._limits[bad, 0] * 1e3:.1f} "
+                              f"to {self._limits[bad, 1] * 1e3:.1f} mm): flange climbed, "
+                              "derailed")
+        mbs = self.model.mbs
         for k, marker in enumerate(self._anchors):
             mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
-        if isinstance(self.support, RigidTrack):
+        if rigid:
             # the ground anchor does not turn with the track: the contact element subtracts
             # the track frame's yaw rate V kappa (about u) from the wheelset's angular velocity
-            qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
-            kappa = np.atleast_1d(self.alignment.curvature(self._s))
-            for k, seat in enumerate(self._seats):
-                idx = mbs.GetNodeODE2Index(self._nodes[k])
-                rate = float(qt[idx:idx + 3] @ self._frames[k][:, 0]) * float(kappa[k])
-                for side in SIDES:
-                    seat.irregularity(side)[5] = rate
+            for (left, right), rate in zip(self._irr_rows, self._rates.tolist()):
+                left[5] = rate
+                right[5] = rate
         else:
-            qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
-            for k, seat in enumerate(self._seats):
-                for side, node in seat._contact_nodes.items():
-                    idx = mbs.GetNodeODE2Index(node)
-                    seat.irregularity(side)[4] = float(qt[idx:idx + 3] @ self._frames[k][:, 0])
+            for (left, right), (v_left, v_right) in zip(self._irr_rows, self._speeds.tolist()):
+                left[4] = v_left
+                right[4] = v_right
 
     def _set_irregularity(self, s_m: np.ndarray, seats) -> None:
         if self.irregularity is None:
