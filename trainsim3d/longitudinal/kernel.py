@@ -31,7 +31,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import carray, njit, types
+from numba.extending import intrinsic
 
 from trainsim3d.forces.brakes import FILLING_CURVES, block_friction, fill_toward, slew_toward
 from trainsim3d.forces.couplers import N_STATE, coupler_rows_force_n
@@ -168,33 +169,36 @@ def segment_table(prof_s, prof_g, prof_c):
 
 
 @njit(cache=True, error_model="numpy")
-def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
-            cpl_params, cpl_state, cpl_force, chain_kind, chain_set, chain_sets, seg, bound_ref,
-            res_a, res_b, res_c, curve_k,
-            prof_s, prof_g, prof_gi, prof_c, prof_ci, seg_tab, hints,
-            is_loco, notch_frac, trac_law, trac_fmax, trac_pmax, db_fmax, db_pmax,
-            tab_v, tab_f, tab_n, tab_rows, db_tab_v, db_tab_f, db_tab_n, db_tab_rows,
-            adh_mu, adh_from, adh_to, adh_zone_mu,
-            fault_from, fault_to, fault_t0, fault_t1,
-            brake_frac, brake_delay, ev_t, ev_target, n_ev, ev_idx, apply_rate, release_rate,
-            fill_curve, brake_law, brake_fmax, brake_reg_mps, blocks, block_kmax_n, block_law,
-            block_mu, trigger_lead_m, energy, traction_out, brake_out, extremes,
-            ext_force, presc_on, presc_x, presc_v):
-    """Advance the train by up to ``n_steps`` steps; return the number of steps taken.
+def advance(vf, vi, tab_v, tab_f, db_tab_v, db_tab_f, adh, faults, prof, seg_tab, chain_kind,
+            chain_set, chain_sets, cpl_params, cf, ev, n_ev, state_f, ev_idx, hint_i, bound_ref,
+            ext_force, presc, dt_s, n_steps, trigger_lead_m, brake_reg_mps, work, refresh):
+    """Advance the train state ``state_f`` (with its brake command cursors ``ev_idx``) in
+    place by up to ``n_steps`` steps of ``dt_s``; return the number of steps taken (negative
+    on divergence: ``-1 - steps``).
+
+    The arguments are the packed arrays of :class:`~trainsim3d.longitudinal.state.PackedTrain`
+    (fewer than 30, so that a call from compiled code passes them directly rather than as one
+    built tuple, which cost about 1 us a call): ``vf``/``vi`` the per-vehicle float and int
+    constant rows (``VF_*``, ``VI_*``), ``tab_v``/``tab_f`` and ``db_tab_v``/``db_tab_f`` the
+    notch tables, ``adh`` (3 x n x k: from, to, coefficient) and ``faults`` (4 x n x k: from,
+    to, t0, t1) the zones, ``prof`` (5 x m: s, sine of the grade, its integral, |curvature|,
+    its integral), ``cpl_params`` the coupler rows, ``cf`` the control rows (``CF_*``), ``ev``
+    (2 x cap) the brake commands so far (times, targets; ``n_ev`` used); ``state_f`` the
+    float state in the layout of :func:`state_offsets`; ``hint_i`` (6 n + n - 1) the search
+    hints of the profile and of the coupler tables and ``bound_ref`` the coupler bounds
+    (hints only: any values give the same result).
 
     Stops early after the step in which the lead vehicle's centre reaches ``trigger_lead_m``
-    (a position-triggered control change). All arrays are modified in place; ``clock[0]`` is
-    the time, advanced by ``dt_s`` per step (one addition per step, so the times do not depend
-    on how the steps are split into calls).
+    (a position-triggered control change). The time (``state_f[0]``) is advanced by ``dt_s``
+    per step (one addition per step, so the times do not depend on how the steps are split
+    into calls).
 
-    ``seg_tab``: the profile segments of :func:`segment_table` (built once per train);
-    ``seg`` (int, n - 1) and ``bound_ref`` (n - 1 x 2): the chain loop's table-segment hints
-    and carried lower bounds (hints only: any values give the same result).
+    ``seg_tab``: the profile segments of :func:`segment_table` (built once per train).
 
     ``ext_force`` (n): an external force on each vehicle (N, along the track), added to the
-    applied forces (an empty array: none). ``presc_on`` (n, or empty): vehicles whose motion
-    is prescribed; their speed and position at the end of the step are ``presc_v`` and
-    ``presc_x`` instead of the integrated values (the couplers see them on the next step).
+    applied forces (an empty array: none). ``presc`` (3 x n, or 3 x 0): vehicles whose motion
+    is prescribed (row 0 not zero); their position and speed at the end of the step are rows
+    1 and 2 instead of the integrated values (the couplers see them on the next step).
 
     ``chain_kind``, ``chain_set``, ``chain_sets``: the compact connection sets of
     :func:`~trainsim3d.longitudinal.chain.chain_sets` (empty arrays when the train has a coupler
@@ -202,19 +206,95 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
     coupler work are one loop (:func:`~trainsim3d.longitudinal.chain.chain_forces_n`, bit-identical
     to the separate loops used otherwise).
 
-    ``extremes`` (``N_EXTREME`` x n - 1) tracks every coupler's largest tension and
-    compression over all steps, not only at output samples: rows ``EX_MAX_N``, ``EX_MAX_T``,
-    ``EX_MAX_POS`` (force, time at the end of the step, coupler point = rear end of the front
-    vehicle after the step, as an output sample would record them) and the same for the
-    minimum; a row changes only on a strictly larger (smaller) force, so the first of equal
-    peaks is kept.
+    The coupler extremes (``N_EXTREME`` x n - 1 in the state) track every coupler's largest
+    tension and compression over all steps, not only at output samples: rows ``EX_MAX_N``,
+    ``EX_MAX_T``, ``EX_MAX_POS`` (force, time at the end of the step, coupler point = rear end
+    of the front vehicle after the step, as an output sample would record them) and the same
+    for the minimum; a row changes only on a strictly larger (smaller) force, so the first of
+    equal peaks is kept.
+
+    ``work`` (float, empty or :func:`work_size` long) and ``refresh``: the vehicle rows and the
+    scratch arrays of the call. Empty (the batch solve): they are made and filled in each
+    call. Given (the stepping API, one step per call): they persist from call to call, and
+    the constant columns of the rows (which change only with the controls) and each
+    vehicle's profile segment are refilled only when ``refresh`` is true (the caller sets it
+    on the first call and whenever the controls change); the brake fractions and outputs
+    are loaded from the state every call. The loop is the same either way, so the numbers
+    are the same bit for bit.
     """
-    n = x.shape[0]
+    n = vf.shape[1]
     nc = n - 1
-    sin_all = np.empty(n)
-    curv_all = np.empty(n)
-    gaps = np.empty(max(nc, 0))
-    rates = np.empty(max(nc, 0))
+    # views of the packed arrays under the names the loop reads
+    o_x, o_v, o_b, o_f, o_cs, o_e, o_ex, o_tr, o_bo, o_end = state_offsets(n)
+    clock = state_f[0:1]
+    x = state_f[o_x:o_v]
+    v = state_f[o_v:o_b]
+    brake_frac = state_f[o_b:o_f]
+    cpl_force = state_f[o_f:o_cs]
+    cpl_state = state_f[o_cs:o_e].reshape((max(nc, 0), N_STATE))
+    energy = state_f[o_e:o_ex]
+    extremes = state_f[o_ex:o_tr].reshape((N_EXTREME, max(nc, 0)))
+    traction_out = state_f[o_tr:o_bo]
+    brake_out = state_f[o_bo:o_end]
+    hints = hint_i[:6 * n].reshape((6, n))
+    seg = hint_i[6 * n:6 * n + max(nc, 0)]
+    mass = vf[VF_MASS]
+    half_len = vf[VF_HALF_LEN]
+    avg_half_len = vf[VF_AVG_HALF_LEN]
+    res_a = vf[VF_RES_A]
+    res_b = vf[VF_RES_B]
+    res_c = vf[VF_RES_C]
+    curve_k = vf[VF_CURVE_K]
+    trac_fmax = vf[VF_TRAC_FMAX]
+    trac_pmax = vf[VF_TRAC_PMAX]
+    db_fmax = vf[VF_DB_FMAX]
+    db_pmax = vf[VF_DB_PMAX]
+    adh_mu = vf[VF_ADH_MU]
+    blocks = vf[VF_BLOCKS]
+    block_mu = vf[VF_BLOCK_MU]
+    is_loco = vi[VI_LOCO]
+    trac_law = vi[VI_TRAC_LAW]
+    tab_n = vi[VI_TAB_N]
+    tab_rows = vi[VI_TAB_ROWS]
+    db_tab_n = vi[VI_DB_TAB_N]
+    db_tab_rows = vi[VI_DB_TAB_ROWS]
+    fill_curve = vi[VI_FILL_CURVE]
+    brake_law = vi[VI_BRAKE_LAW]
+    block_law = vi[VI_BLOCK_LAW]
+    notch_frac = cf[CF_NOTCH]
+    brake_delay = cf[CF_DELAY]
+    apply_rate = cf[CF_APPLY]
+    release_rate = cf[CF_RELEASE]
+    brake_fmax = cf[CF_BRAKE_FMAX]
+    block_kmax_n = cf[CF_BLOCK_KMAX]
+    ev_t = ev[0]
+    ev_target = ev[1]
+    prof_s = prof[0]
+    prof_g = prof[1]
+    prof_gi = prof[2]
+    prof_c = prof[3]
+    prof_ci = prof[4]
+    adh_from = adh[0]
+    adh_to = adh[1]
+    adh_zone_mu = adh[2]
+    fault_from = faults[0]
+    fault_to = faults[1]
+    fault_t0 = faults[2]
+    fault_t1 = faults[3]
+    presc_on = presc[0]
+    presc_x = presc[1]
+    presc_v = presc[2]
+    persistent = work.shape[0] > 0
+    if persistent:
+        veh, sin_all, curv_all, gaps, rates = _work_pieces(work, n)
+        seg_hint = hints[0]  # (the segment of each vehicle is kept in its row between calls)
+    else:
+        veh = np.empty((n, N_VEH))
+        sin_all = np.empty(n)
+        curv_all = np.empty(n)
+        gaps = np.empty(max(nc, 0))
+        rates = np.empty(max(nc, 0))
+        seg_hint = hints[0].copy()  # centre-sampling segment of each vehicle (hints rows 0, 3)
     chain = nc > 0 and chain_kind.shape[0] == nc
     # centre sampling (no length average): one segment search per vehicle serves the gradient
     # and the curvature (same breakpoints), with the segment slopes formed once per call
@@ -228,28 +308,28 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
     t_s = clock[0]
     # the per-vehicle constants of this call as rows (the loop reads one row per vehicle
     # through one base pointer instead of ~15 array arguments, each reloaded from the stack)
-    veh = np.empty((n, N_VEH))
+    if refresh or not persistent:
+        for i in range(n):
+            veh[i, VEH_MASS] = mass[i]
+            veh[i, VEH_RES_A] = res_a[i]
+            veh[i, VEH_RES_B] = res_b[i]
+            veh[i, VEH_RES_C] = res_c[i]
+            veh[i, VEH_CURVE_K] = curve_k[i]
+            veh[i, VEH_DELAY] = brake_delay[i]
+            veh[i, VEH_APPLY] = apply_rate[i]
+            veh[i, VEH_RELEASE] = release_rate[i]
+            veh[i, VEH_BRAKE_FMAX] = brake_fmax[i]
+            veh[i, VEH_LOCO] = 1.0 if is_loco[i] else 0.0
+            veh[i, VEH_NOTCH] = notch_frac[i]
+            veh[i, VEH_FILL_LINEAR] = 1.0 if fill_curve[i] == FILL_LINEAR else 0.0
+            veh[i, VEH_BRAKE_FIXED] = 1.0 if brake_law[i] == BRAKE_FIXED_FORCE else 0.0
+        if centre:
+            for i in range(n):
+                _load_segment(veh, i, seg_tab, seg_hint[i], n_tab)
     for i in range(n):
-        veh[i, VEH_MASS] = mass[i]
-        veh[i, VEH_RES_A] = res_a[i]
-        veh[i, VEH_RES_B] = res_b[i]
-        veh[i, VEH_RES_C] = res_c[i]
-        veh[i, VEH_CURVE_K] = curve_k[i]
-        veh[i, VEH_DELAY] = brake_delay[i]
-        veh[i, VEH_APPLY] = apply_rate[i]
-        veh[i, VEH_RELEASE] = release_rate[i]
-        veh[i, VEH_BRAKE_FMAX] = brake_fmax[i]
-        veh[i, VEH_LOCO] = 1.0 if is_loco[i] else 0.0
-        veh[i, VEH_NOTCH] = notch_frac[i]
-        veh[i, VEH_FILL_LINEAR] = 1.0 if fill_curve[i] == FILL_LINEAR else 0.0
-        veh[i, VEH_BRAKE_FIXED] = 1.0 if brake_law[i] == BRAKE_FIXED_FORCE else 0.0
         veh[i, VEH_BRAKE_FRAC] = brake_frac[i]
         veh[i, VEH_TRACTION_OUT] = traction_out[i]
         veh[i, VEH_BRAKE_OUT] = brake_out[i]
-    seg_hint = hints[0].copy()  # centre-sampling segment of each vehicle (hints rows 0 and 3)
-    if centre:
-        for i in range(n):
-            _load_segment(veh, i, seg_tab, seg_hint[i], n_tab)
     # work accumulators kept in registers, written back once at the end
     w_trac = 0.0
     w_db = 0.0
@@ -452,6 +532,24 @@ def advance(clock, dt_s, n_steps, x, v, mass, half_len, avg_half_len,
     return steps
 
 
+@njit(cache=True)
+def work_size(n):
+    """Length of the persistent ``work`` array of :func:`advance` for *n* vehicles: the
+    vehicle rows, two per-vehicle and two per-coupler scratch arrays."""
+    nc = max(n - 1, 0)
+    return n * N_VEH + 2 * n + 2 * nc
+
+
+@njit(cache=True, inline="always")
+def _work_pieces(work, n):
+    """Views of the persistent ``work`` array (:func:`work_size`): vehicle rows, sines,
+    curvatures, gaps, rates."""
+    nc = max(n - 1, 0)
+    o = n * N_VEH
+    return (work[:o].reshape((n, N_VEH)), work[o:o + n], work[o + n:o + 2 * n],
+            work[o + 2 * n:o + 2 * n + nc], work[o + 2 * n + nc:o + 2 * n + 2 * nc])
+
+
 @njit(cache=True, inline="always")
 def _load_segment(veh, i, seg_tab, j, n_tab):
     """Copy profile segment *j* into the row of vehicle *i*, with the window
@@ -492,8 +590,8 @@ def _store_work(energy, w_trac, w_db, w_air, w_run, w_curve, w_grade, w_cpl):
     energy[E_COUPLER] += w_cpl
 
 
-# ---- the packed entry: one call with the train's constants and state in a few arrays -------
-# rows of the per-vehicle constant arrays of advance_packed (packed once per train, see
+# ---- the packed arrays of advance: the train's constants and state in a few arrays ---------
+# rows of the per-vehicle constant arrays of advance (packed once per train, see
 # trainsim3d.longitudinal.state.PackedTrain)
 VF_MASS = 0
 VF_HALF_LEN = 1
@@ -548,44 +646,13 @@ def state_offsets(n):
     return o_x, o_v, o_b, o_f, o_cs, o_e, o_ex, o_tr, o_bo, o_bo + n
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def advance_packed(vf, vi, tab_v, tab_f, db_tab_v, db_tab_f, adh, faults, prof, seg_tab,
-                   chain_kind, chain_set, chain_sets, cpl_params, cf, ev, n_ev,
-                   src_f, dst_f, src_i, dst_i, copy, hint_i, bound_ref, ext_force, presc,
-                   dt_s, n_steps, trigger_lead_m, brake_reg_mps):
-    """:func:`advance` on packed arrays (the batch solve and the stepping API both call it).
-
-    ``src_f``/``src_i``: the float state buffer (layout :func:`state_offsets`) and the brake
-    command cursors (n); with ``copy`` they are first copied to ``dst_f``/``dst_i`` and the
-    step is taken there (the source stays as it was), else ``dst`` is advanced in place.
-    ``hint_i`` (6 n + n - 1): search hints of the profile and of the coupler tables, and
-    ``bound_ref`` the coupler bounds, shared by every state of a train (hints only).
-    ``ext_force`` (n or empty) and ``presc`` (3 x n: on, position, speed; or 3 x 0) as in
-    :func:`advance`. Returns the number of steps taken (negative on divergence).
-    """
-    n = vf.shape[1]
-    nc = max(n - 1, 0)
-    if copy:
-        dst_f[:] = src_f
-        dst_i[:] = src_i
-    o_x, o_v, o_b, o_f, o_cs, o_e, o_ex, o_tr, o_bo, o_end = state_offsets(n)
-    cpl_state = dst_f[o_cs:o_e].reshape((nc, N_STATE))
-    extremes = dst_f[o_ex:o_tr].reshape((N_EXTREME, nc))
-    hints = hint_i[:6 * n].reshape((6, n))
-    seg = hint_i[6 * n:6 * n + nc]
-    return advance(
-        dst_f[0:1], dt_s, n_steps, dst_f[o_x:o_v], dst_f[o_v:o_b], vf[VF_MASS], vf[VF_HALF_LEN],
-        vf[VF_AVG_HALF_LEN], cpl_params, cpl_state, dst_f[o_f:o_cs], chain_kind, chain_set,
-        chain_sets, seg, bound_ref, vf[VF_RES_A], vf[VF_RES_B], vf[VF_RES_C], vf[VF_CURVE_K],
-        prof[0], prof[1], prof[2], prof[3], prof[4], seg_tab, hints,
-        vi[VI_LOCO], cf[CF_NOTCH], vi[VI_TRAC_LAW], vf[VF_TRAC_FMAX], vf[VF_TRAC_PMAX],
-        vf[VF_DB_FMAX], vf[VF_DB_PMAX], tab_v, tab_f, vi[VI_TAB_N], vi[VI_TAB_ROWS], db_tab_v,
-        db_tab_f, vi[VI_DB_TAB_N], vi[VI_DB_TAB_ROWS], vf[VF_ADH_MU], adh[0], adh[1], adh[2],
-        faults[0], faults[1], faults[2], faults[3],
-        dst_f[o_b:o_f], cf[CF_DELAY], ev[0], ev[1], n_ev, dst_i, cf[CF_APPLY], cf[CF_RELEASE],
-        vi[VI_FILL_CURVE], vi[VI_BRAKE_LAW], cf[CF_BRAKE_FMAX], brake_reg_mps, vf[VF_BLOCKS],
-        cf[CF_BLOCK_KMAX], vi[VI_BLOCK_LAW], vf[VF_BLOCK_MU], trigger_lead_m, dst_f[o_e:o_ex],
-        dst_f[o_tr:o_bo], dst_f[o_bo:o_end], extremes, ext_force, presc[0], presc[1], presc[2])
+@njit(cache=True, inline="always")
+def _copy_into(src, dst):
+    """``dst[:] = src`` as an element loop (1-D arrays of one length): numba compiles the loop
+    to a vectorised copy, about 3 times faster than its slice assignment (measured on a state
+    buffer of 3703 floats: 0.7 against 1.9 us)."""
+    for j in range(src.shape[0]):
+        dst[j] = src[j]
 
 
 # ---- the flat entry of the stepping API: the constants in one float and one int array ------
@@ -599,6 +666,59 @@ N_FLAT = 16
 SC_DT = 0
 SC_BRAKE_REG = 1
 N_SC = 2
+
+
+# ---- the stepping entry: one call with one small array of addresses --------------------------
+# slots of the stepping frame (int64, :func:`advance_frame`): the addresses of the arrays a step
+# reads and writes, their sizes, and two floats stored as their bits
+FR_CST_F = 0       # flat float constants (FL_VF .. FL_SCALARS)
+FR_CST_I = 1       # flat int constants (FL_VI .. FL_HINTS)
+FR_LAYOUT = 2      # (N_FLAT, 4) layout table of the flat constants
+FR_CHAIN_SET = 3   # (uint64) chain set of each coupler
+FR_CF = 4          # (N_CF, n) control rows in force
+FR_EV = 5          # (2, ev_cap) brake commands so far
+FR_STATES = 6      # (2, state length) the two float state buffers (committed and pending)
+FR_CURSORS = 7     # (2, n) their brake command cursors
+FR_EXT = 8         # (n) external forces
+FR_PRESC = 9       # (3, n) prescribed motion: on, position, speed
+FR_WORK = 10       # (work_size(n)) persistent vehicle rows and scratch
+FR_N = 11          # vehicles
+FR_N_CST_F = 12
+FR_N_CST_I = 13
+FR_N_CHAIN_SET = 14
+FR_EV_CAP = 15
+FR_N_EV = 16
+FR_REFRESH = 17    # 1: refill the constant columns of the vehicle rows (cleared by the call)
+FR_NEXT_PLACED_M = 18  # (float) kilometre point of the next placed command (inf: none)
+FR_NEXT_TIMED_S = 19   # (float) time of the next timed command (inf: none)
+N_FRAME = 20
+# bits of the ``code`` argument of advance_frame: bit 0 is the parity (the committed row)
+STEP_EXT = 2        # apply the external forces of FR_EXT
+STEP_PRESC = 4      # apply the prescribed motion of FR_PRESC
+STEP_CHECKED = 8    # the driving schedule is applied: do not stop for a due command
+# return values of advance_frame besides the steps taken (1) and divergence (< 0)
+STEP_COMMAND_DUE = 0
+
+
+@intrinsic
+def _address_as_pointer(typingctx, address, dtype):
+    """The integer *address* as a pointer to *dtype* (for :func:`numba.carray`)."""
+    pointer_type = types.CPointer(dtype.dtype)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(pointer_type))
+
+    return pointer_type(address, dtype), codegen
+
+
+@njit(cache=True)
+def _frame_f1(frame, slot, size):
+    return carray(_address_as_pointer(frame[slot], types.float64), (size,))
+
+
+@njit(cache=True)
+def _frame_f2(frame, slot, rows, cols):
+    return carray(_address_as_pointer(frame[slot], types.float64), (rows, cols))
 
 
 @njit(cache=True, inline="always")
@@ -618,26 +738,70 @@ def _flat3(a, lay, k):
 
 
 @njit(cache=True, error_model="numpy")
-def advance_flat(cst_f, cst_i, lay, chain_set, cf, ev, n_ev, src_f, dst_f, src_i, dst_i,
-                 ext_force, presc, trigger_lead_m):
-    """One step of :func:`advance_packed` (``copy`` on, ``n_steps = 1``) with the train's
-    constants in two flat arrays, so that a call unboxes 14 arguments instead of 30 (the
-    stepping API's fixed cost per call is dominated by argument dispatch).
+def advance_frame(frame, code):
+    """One step of :func:`advance` for the stepping API, with every array reached
+    through the addresses in the int64 ``frame`` (slots ``FR_*``): a call from Python passes
+    one array and one integer. (The numba dispatcher's cost grows with the number of
+    arguments, about 0.1 us per array; it dominated the step of a long train.)
 
-    ``cst_f`` (float) holds the pieces ``FL_VF`` .. ``FL_SCALARS`` (the last: step, brake
-    speed regularisation), ``cst_i`` (int) the pieces ``FL_VI`` .. ``FL_HINTS``; row k of
-    ``lay`` is piece k's offset and shape. The coupler bounds (``FL_BOUND_REF``) and search
-    hints (``FL_HINTS``) are written in place (hints only). Views of the same numbers as the
-    packed arrays: the result is :func:`advance_packed`'s bit for bit.
+    The step is taken from state buffer row ``parity = code & 1`` (the committed state) into
+    row ``1 - parity`` (the pending one: first a copy of the committed one, then advanced in
+    place), with the constants of the flat arrays (:func:`~trainsim3d.longitudinal.state.
+    flatten_train`), the controls of ``FR_CF``/``FR_EV`` and the persistent vehicle rows of
+    ``FR_WORK`` (refilled when ``frame[FR_REFRESH]`` is set). Bits ``STEP_EXT``,
+    ``STEP_PRESC`` and ``STEP_CHECKED`` of ``code`` as named.
+
+    Without ``STEP_CHECKED``, nothing is done and ``STEP_COMMAND_DUE`` returned when a driving
+    command may be due at the committed state: the lead vehicle's centre at or past
+    ``FR_NEXT_PLACED_M``, or ``FR_NEXT_TIMED_S`` within half a step (the quotient of
+    :func:`~trainsim3d.longitudinal.state.due_timed`'s exact test, with a margin); the caller
+    then applies the schedule and calls again with ``STEP_CHECKED``. Otherwise returns the
+    steps taken (1), negative on divergence.
+
+    The caller keeps every array of the frame alive (and in place) while the frame is used;
+    the numbers are those of :func:`advance` on the same arrays, bit for bit.
     """
+    parity = code & 1
+    n = frame[FR_N]
+    o_end = state_offsets(n)[-1]
+    states = _frame_f2(frame, FR_STATES, 2, o_end)
+    src_f = states[parity]
+    cst_f = _frame_f1(frame, FR_CST_F, frame[FR_N_CST_F])
+    lay = carray(_address_as_pointer(frame[FR_LAYOUT], types.int64), (N_FLAT, 4))
     sc = _flat1(cst_f, lay, FL_SCALARS)
-    return advance_packed(
+    dt_s = sc[SC_DT]
+    frame_f = frame.view(np.float64)
+    next_placed_m = frame_f[FR_NEXT_PLACED_M]
+    if not code & STEP_CHECKED:
+        # (src_f[0] is the time, src_f[1] the lead vehicle's centre: state_offsets)
+        if src_f[1] >= next_placed_m or \
+                (frame_f[FR_NEXT_TIMED_S] - src_f[0]) / dt_s <= 0.5 + 1e-9:
+            return STEP_COMMAND_DUE
+    dst_f = states[1 - parity]
+    cursors = carray(_address_as_pointer(frame[FR_CURSORS], types.int64), (2, n))
+    cst_i = carray(_address_as_pointer(frame[FR_CST_I], types.int64), (frame[FR_N_CST_I],))
+    chain_set = carray(_address_as_pointer(frame[FR_CHAIN_SET], types.uint64),
+                       (frame[FR_N_CHAIN_SET],))
+    cf = _frame_f2(frame, FR_CF, N_CF, n)
+    ev = _frame_f2(frame, FR_EV, 2, frame[FR_EV_CAP])
+    ext_force = _frame_f1(frame, FR_EXT, n if code & STEP_EXT else 0)
+    presc = _frame_f2(frame, FR_PRESC, 3, n if code & STEP_PRESC else 0)
+    work = _frame_f1(frame, FR_WORK, work_size(n))
+    refresh = frame[FR_REFRESH] != 0
+    frame[FR_REFRESH] = 0
+    _copy_into(src_f, dst_f)
+    _copy_into(cursors[parity], cursors[1 - parity])
+    return advance(
         _flat2(cst_f, lay, FL_VF), _flat2(cst_i, lay, FL_VI), _flat2(cst_f, lay, FL_TAB_V),
         _flat3(cst_f, lay, FL_TAB_F), _flat2(cst_f, lay, FL_DB_TAB_V),
         _flat3(cst_f, lay, FL_DB_TAB_F), _flat3(cst_f, lay, FL_ADH),
         _flat3(cst_f, lay, FL_FAULTS), _flat2(cst_f, lay, FL_PROF),
         _flat2(cst_f, lay, FL_SEG_TAB), _flat1(cst_i, lay, FL_CHAIN_KIND), chain_set,
-        _flat2(cst_f, lay, FL_CHAIN_SETS), _flat2(cst_f, lay, FL_COUPLERS), cf, ev, n_ev,
-        src_f, dst_f, src_i, dst_i, True, _flat1(cst_i, lay, FL_HINTS),
-        _flat2(cst_f, lay, FL_BOUND_REF), ext_force, presc, sc[SC_DT], 1, trigger_lead_m,
-        sc[SC_BRAKE_REG])
+        _flat2(cst_f, lay, FL_CHAIN_SETS), _flat2(cst_f, lay, FL_COUPLERS), cf, ev,
+        frame[FR_N_EV], dst_f, cursors[1 - parity], _flat1(cst_i, lay, FL_HINTS),
+        _flat2(cst_f, lay, FL_BOUND_REF), ext_force, presc, dt_s, 1, next_placed_m,
+        sc[SC_BRAKE_REG], work, refresh)
+
+
+# the compiled signature of advance_frame, whose entry point the stepping API calls directly
+ADVANCE_FRAME_SIGNATURE = (types.int64[::1], types.int64)

@@ -198,7 +198,7 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
                     state.controls = due_timed(packed, ctl, time_s=state.t_s)
                     continue
                 chunk = min(chunk, to_event)
-            done = advance_state(packed, state, state, hints, n_steps=chunk,
+            done = advance_state(packed, state, hints, n_steps=chunk,
                                  trigger_lead_m=next_trigger_m(ctl))
             if done < 0:
                 raise SolverError(f"1-D solve diverged at t = {state.t_s:.3f} s "

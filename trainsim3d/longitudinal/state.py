@@ -12,7 +12,7 @@ they only speed up searches and never change a result.
 
 Both the batch solve (:func:`trainsim3d.longitudinal.solver.solve`) and the stepping API
 (:mod:`trainsim3d.longitudinal.stepping`) advance a state with
-:func:`trainsim3d.longitudinal.kernel.advance_packed`, so they give the same numbers.
+:func:`trainsim3d.longitudinal.kernel.advance`, so they give the same numbers.
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from trainsim3d.params.specs import TABLE_MAX
 
 NO_EXTERNAL_FORCE = np.zeros(0)
 NO_PRESCRIBED_MOTION = np.zeros((3, 0))
+NO_WORK = np.zeros(0)  # the kernel makes its vehicle rows and scratch per call
 
 
 def _rows(values) -> np.ndarray:
@@ -58,7 +59,7 @@ def _zones(zones, n: int, columns: tuple) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class PackedTrain:
-    """The constant arrays of a train for :func:`~trainsim3d.longitudinal.kernel.advance_packed`
+    """The constant arrays of a train for :func:`~trainsim3d.longitudinal.kernel.advance`
     (built by :func:`pack_train`; read-only by convention)."""
 
     model: TrainModel
@@ -364,29 +365,27 @@ def new_hints(packed: PackedTrain) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros(6 * n + nc, dtype=np.int64), bound_ref
 
 
-def advance_state(packed: PackedTrain, src: TrainState, dst: TrainState, hints: tuple, *,
-                  n_steps: int, trigger_lead_m: float = math.inf,
+def advance_state(packed: PackedTrain, state: TrainState, hints: tuple, *, n_steps: int,
+                  trigger_lead_m: float = math.inf,
                   external_force_n: np.ndarray = NO_EXTERNAL_FORCE,
                   prescribed: np.ndarray = NO_PRESCRIBED_MOTION) -> int:
-    """Advance *src* by up to *n_steps* steps into *dst* (in place when they are the same
-    object) under *src*'s controls; return the steps taken (negative: diverged)."""
-    ctl = src.controls
-    done = kn.advance_packed(
+    """Advance *state* in place by up to *n_steps* steps under its controls; return the
+    steps taken (negative: diverged)."""
+    ctl = state.controls
+    return kn.advance(
         packed.vf, packed.vi, packed.tab_v, packed.tab_f, packed.db_tab_v, packed.db_tab_f,
         packed.adhesion, packed.faults, packed.profile, packed.seg_tab, packed.chain_kind,
         packed.chain_set, packed.chain_sets, packed.couplers, ctl.cf, ctl.ev, ctl.n_ev,
-        src.buffer, dst.buffer, src.cursors, dst.cursors, src is not dst, hints[0], hints[1],
-        external_force_n, prescribed, packed.dt_s, n_steps, trigger_lead_m,
-        packed.model.brakes.speed_regularisation_mps)
-    dst.controls = ctl
-    return done
+        state.buffer, state.cursors, hints[0], hints[1], external_force_n, prescribed,
+        packed.dt_s, n_steps, trigger_lead_m, packed.model.brakes.speed_regularisation_mps,
+        NO_WORK, False)
 
 
 @dataclass(frozen=True, eq=False)
 class FlatTrain:
     """The constants of a :class:`PackedTrain` and its search hints in one float array and
     one int array with a layout table, for the stepping entry
-    :func:`trainsim3d.longitudinal.kernel.advance_flat` (built once by :func:`flatten_train`).
+    :func:`trainsim3d.longitudinal.kernel.advance_frame` (built once by :func:`flatten_train`).
 
     ``hints`` and ``bound_ref`` are views into ``cst_i`` and ``cst_f`` (the hints the kernel
     updates in place), so they stay the train's one set of hints."""
