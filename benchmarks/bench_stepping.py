@@ -76,16 +76,16 @@ def main(argv=None) -> None:
         for _ in range(args.repeat):
             runs_b.append(_batch(model, args.seconds, dt))
             runs_s.append(_stepped(model, args.seconds, dt, runs_b[-1][1].steps))
-        wall_b, res = min(runs_b, key=lambda r: r[0])
-        wall_s, stepper = min(runs_s, key=lambda r: r[0])
+        cpu_b, res = min(runs_b, key=lambda r: r[0])
+        cpu_s, stepper = min(runs_s, key=lambda r: r[0])
         median = float(np.median([s[0] / b[0] for b, s in zip(runs_b, runs_s)]))
         same = (np.array_equal(stepper.state.x, res.position_m[-1])
                 and np.array_equal(stepper.state.v, res.speed_mps[-1])
                 and np.array_equal(stepper.state.coupler_force_n, res.coupler_force_n[-1]))
-        us_b = 1e6 * wall_b / res.steps
-        us_s = 1e6 * wall_s / res.steps
+        us_b = 1e6 * cpu_b / res.steps
+        us_s = 1e6 * cpu_s / res.steps
         ratio = us_s / us_b
-        print(f"{coupler:13s} {model.n_vehicles:8d} {res.steps:8d} {wall_b:8.2f} {wall_s:8.2f} "
+        print(f"{coupler:13s} {model.n_vehicles:8d} {res.steps:8d} {cpu_b:8.2f} {cpu_s:8.2f} "
               f"{us_b:9.2f} {us_s:9.2f} {ratio:6.2f} {median:6.2f} {RATIO_LIMIT:6.2f} "
               f"{'yes' if ratio <= RATIO_LIMIT else 'no':>4s} {str(same):>9s}")
 

@@ -185,3 +185,43 @@ def test_flat_constants_hold_the_packed_arrays_element_for_element():
     assert scalars[kn.SC_BRAKE_REG] == model.brakes.speed_regularisation_mps
     assert np.shares_memory(flat.hints, flat.cst_i)
     assert np.shares_memory(flat.bound_ref, flat.cst_f)
+
+
+def test_a_step_asked_twice_where_commands_apply_equals_the_batch_solve():
+    """Steps recomputed before their commit (as a co-simulation's corrector does) exactly
+    where driving commands apply (a placed one at 350 m, timed ones at 12, 20 and 24 s): the
+    committed state keeps its own controls, so the result is still the batch solve's."""
+    model, controls = _slack_brake_train()
+    dt = 2e-3
+    batch = solve(model, controls, duration_s=30.0, start_position_m=200.0,
+                  start_speed_mps=5.0, dt_s=dt, output_interval_s=0.1)
+    stepper = TrainStepper(model, controls, start_position_m=200.0, start_speed_mps=5.0,
+                           dt_s=dt)
+    per_sample = int(round(0.1 / dt))
+    asked_twice = 0
+    for j in range(1, batch.t_s.size):
+        for _ in range(per_sample):
+            before = stepper.state.controls
+            stepper.step(external_force_n=np.full(6, 1e4))  # a guess, then the real step
+            if stepper.pending.controls is not before:  # a command applied in this step
+                asked_twice += 1
+                stepper.step(prescribed={0: (0.0, 0.0)})
+            stepper.step()
+            stepper.commit()
+        assert np.array_equal(stepper.state.x, batch.position_m[j]), j
+        assert np.array_equal(stepper.state.coupler_force_n, batch.coupler_force_n[j]), j
+        assert np.array_equal(stepper.state.brake_fraction, batch.brake_fraction[j]), j
+    assert asked_twice >= 4  # the placed command and the three timed ones
+    assert np.array_equal(stepper.state.extremes, batch.extremes)
+
+
+def test_stepper_state_is_the_committed_row_and_cannot_be_replaced():
+    model, controls = _slack_brake_train()
+    stepper = TrainStepper(model, controls, start_position_m=200.0, start_speed_mps=5.0,
+                           dt_s=2e-3)
+    first = stepper.state
+    stepper.step()
+    assert stepper.pending is not first and stepper.state is first
+    assert stepper.commit() is stepper.state is not first
+    with pytest.raises(AttributeError):
+        stepper.state = first
