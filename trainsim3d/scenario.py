@@ -64,7 +64,7 @@ from trainsim3d import __version__
 from trainsim3d.errors import InputError, TrainsimError, closest_name
 from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.model import BrakeSystem, TrainModel, Zone, build_connections
-from trainsim3d.longitudinal.profile import profile_from_alignment
+from trainsim3d.longitudinal.profile import route_profile
 from trainsim3d.longitudinal.result import LongitudinalResult
 from trainsim3d.longitudinal.solver import solve
 from trainsim3d.longitudinal.worst import worst_couplers, write_worst_table
@@ -439,7 +439,7 @@ def load_scenario(path_or_name: str | Path, *,
                     duration_s=sc["duration_s"], where=f"{where} [scenario]")
     # one track per scenario: the 1-D profile is sampled from the same Alignment the 3-D
     # stages use (for a GIS route too: its clothoids and vertical curves, not the raw steps)
-    profile = profile_from_alignment(route, spacing_m=1.0, margin_m=train_length + 10000.0)
+    profile = route_profile(route, train_length_m=train_length)
     model = TrainModel(vehicles=tuple(vehicles), connections=build_connections(vehicles),
                        profile=profile, brakes=brakes, grade_sampling=sc["grade_sampling"],
                        faults=faults, name=meta["name"])

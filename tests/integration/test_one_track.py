@@ -1,5 +1,6 @@
 """One track per scenario: the 1-D grade and curvature profile is the Alignment's, along every
-shipped route (a GIS route included: read once, its clothoids and vertical curves in both)."""
+shipped route (a GIS route included: read once, its clothoids and vertical curves in both),
+and a measured run's replay takes its profile from the Alignment of its track.csv."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from trainsim3d.longitudinal.profile import profile_from_alignment
+from trainsim3d.longitudinal.profile import profile_from_alignment, route_profile
 from trainsim3d.scenario import load_scenario
 from trainsim3d.track import load_route, route_names
+from trainsim3d.validation.package import load_measured_run
+from trainsim3d.validation.replay import build_replay_model
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -79,3 +82,21 @@ def test_gis_scenario_uses_the_alignment_of_its_route():
                                                         - sc.route.element_start_m[1]))
     k_full = abs(float(sc.route.curvature(sc.route.element_start_m[2] + 1.0)))
     assert sc.model.profile.curvature_at(s_mid) == pytest.approx(0.5 * k_full, rel=0.02)
+
+
+def test_replay_uses_the_alignment_of_its_track_csv():
+    run = load_measured_run(ROOT / "tests" / "data" / "measured-runs" / "sample-offset")
+    model, _ = build_replay_model(run)
+    # the run's track.csv becomes one Alignment, the one a scenario naming that table as its
+    # route gets, and the replay's profile is that Alignment's
+    route = load_route(run.path / "track.csv")
+    expected = route_profile(route, train_length_m=model.length_m)
+    assert np.array_equal(model.profile.s_m, expected.s_m)
+    assert np.array_equal(model.profile.sin_grade, expected.sin_grade)
+    assert np.array_equal(model.profile.abs_curvature_per_m, expected.abs_curvature_per_m)
+    # not the table's steps: at the GIS start of the first curve the Alignment is in the
+    # middle of its entry clothoid (half the circular curvature)
+    start = float(run.track.curve_start_m[0])
+    k_full = abs(1.0 / float(run.track.curve_radius_m[0]))
+    assert model.profile.curvature_at(start) == pytest.approx(0.5 * k_full, rel=0.02)
+    assert abs(float(run.track.curvature_at(start))) == k_full

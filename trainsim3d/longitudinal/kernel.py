@@ -741,8 +741,10 @@ def _flat3(a, lay, k):
 def advance_frame(frame, code):
     """One step of :func:`advance` for the stepping API, with every array reached
     through the addresses in the int64 ``frame`` (slots ``FR_*``): a call from Python passes
-    one array and one integer. (The numba dispatcher's cost grows with the number of
-    arguments, about 0.1 us per array; it dominated the step of a long train.)
+    one array and one integer (the cost of a call from Python grows with its arguments,
+    about 0.1 us per array through the numba dispatcher, and dominated the step of a long
+    train; the stepper calls the compiled entry point of ``ADVANCE_FRAME_SIGNATURE``, which
+    also skips the dispatcher's type resolution).
 
     The step is taken from state buffer row ``parity = code & 1`` (the committed state) into
     row ``1 - parity`` (the pending one: first a copy of the committed one, then advanced in

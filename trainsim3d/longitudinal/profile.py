@@ -89,22 +89,6 @@ def profile_from_breakpoints(s_m, sin_grade, abs_curvature_per_m, *, source="") 
     return TrackProfile(s, g, c, _integrals(s, g), _integrals(s, c), source)
 
 
-def profile_from_gis(features, *, margin_m: float = 5000.0) -> TrackProfile:
-    """Exact profile of a GIS feature table (piecewise-constant gradient and curvature)."""
-    start = features.start_m - margin_m
-    end = features.end_m + margin_m
-    cuts = np.unique(np.concatenate([[start, end], features.slope_start_m, features.curve_start_m,
-                                     features.curve_end_m]))
-    cuts = cuts[(cuts >= start) & (cuts <= end)]
-    mids = 0.5 * (cuts[1:] + cuts[:-1])
-    grade = features.grade_at(mids)
-    sin_g = grade / np.sqrt(1.0 + grade * grade)
-    curv = np.abs(features.curvature_at(mids))
-    s = np.repeat(cuts, 2)[1:-1]
-    return profile_from_breakpoints(s, np.repeat(sin_g, 2), np.repeat(curv, 2),
-                                    source=features.source)
-
-
 def profile_from_alignment(alignment, *, spacing_m: float = 1.0, margin_m: float = 0.0
                            ) -> TrackProfile:
     """Sample an :class:`~trainsim3d.track.Alignment` (smooth) at ``spacing_m``.
@@ -127,6 +111,20 @@ def profile_from_alignment(alignment, *, spacing_m: float = 1.0, margin_m: float
         sin_g = np.concatenate([[sin_g[0]], sin_g, [sin_g[-1]]])
         curv = np.concatenate([[curv[0]], curv, [curv[-1]]])
     return profile_from_breakpoints(s, sin_g, curv, source=getattr(alignment, "name", "alignment"))
+
+
+ROUTE_MARGIN_M = 10000.0
+"""End values are held this far (plus the train's length) beyond each end of a route."""
+
+
+def route_profile(alignment, *, train_length_m: float) -> TrackProfile:
+    """The 1-D profile of a run on *alignment*: :func:`profile_from_alignment` every metre,
+    the end values held for ``train_length_m + ROUTE_MARGIN_M`` beyond each end (a train may
+    stand with its rear behind the route's start). The one profile of every 1-D run on a
+    route (a scenario's and a measured run's), so that a 1-D pass and a 3-D window on the
+    same route see the same track."""
+    return profile_from_alignment(alignment, spacing_m=1.0,
+                                  margin_m=train_length_m + ROUTE_MARGIN_M)
 
 
 def level_straight_profile(length_m: float = 1e6, *, grade: float = 0.0, start_m: float = -1e5

@@ -544,6 +544,35 @@ def fit_adhesion_limit(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     return _finish(ev, tracked, 3, "adhesion_coefficient", before)
 
 
+REFINE_DIPS = 2  # further local minima of a one-parameter fit's curve scored at the solver step
+
+
+def _best_dip_start(fit: CandidateFit, tracked, unpack, name: str, log: bool, u0: float
+                    ) -> float:
+    """Start of a one-parameter polish: of the fitted value and the next ``REFINE_DIPS``
+    lowest local minima of the fitting-step curve (``fit.curve``), the one best at the
+    solver's step. The fitting-step objective of a slack train is jagged (its chaotic
+    realisation changes with the parameter), so its lowest dip can lie a factor 2 from the
+    one the solver step confirms; measured on a brake-delay record of 142 m/s: fitting-step
+    dips at 128, 160 and 252 m/s of about equal depth, solver-step objective 2.7 at 142 m/s
+    against 5.5 at 252 m/s."""
+    values = list(fit.curve.get("values", ()))
+    objective = list(fit.curve.get("objective", ()))
+    if fit.curve.get("parameter") != name or len(values) < 3:
+        return u0
+    dips = [k for k in range(len(values))
+            if (k == 0 or objective[k] <= objective[k - 1])
+            and (k == len(values) - 1 or objective[k] <= objective[k + 1])]
+    dips = sorted(dips, key=lambda k: objective[k])
+    start, best = u0, tracked.points[-1][1]
+    for k in dips[1:1 + REFINE_DIPS]:
+        u = math.log(values[k]) if log else values[k]
+        value = tracked(unpack([u]))
+        if value < best:
+            start, best = u, value
+    return start
+
+
 def refine(fit: CandidateFit, ev: Evaluator, base=(), *, spec: Cause, part: str = "all",
            maxfev: int = 10, fine: bool = True) -> dict:
     """Polish a fit's continuous parameters on another part of the record (Nelder-Mead from
@@ -566,6 +595,7 @@ def refine(fit: CandidateFit, ev: Evaluator, base=(), *, spec: Cause, part: str 
     x0 = [math.log(fit.parameters[n]) if n in positive else fit.parameters[n] for n in names]
     tracked(unpack(x0))
     if len(names) == 1:
+        x0 = [_best_dip_start(fit, tracked, unpack, names[0], names[0] in positive, x0[0])]
         # the fitting step's bias can be a good part of the parameter: search a bracket
         # (+-15 % of a scale, +-50 m of an offset) rather than a small simplex
         half = 0.15 if names[0] in positive else 0.05

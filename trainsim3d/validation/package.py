@@ -27,7 +27,9 @@ import numpy as np
 from trainsim3d.errors import InputError
 from trainsim3d.params.csvfile import read_csv_rows
 from trainsim3d.params.schema import Field, check_table, read_toml
+from trainsim3d.track.alignment import Alignment
 from trainsim3d.track.gis import GisFeatures, read_gis_features
+from trainsim3d.track.routes import alignment_from_gis
 from trainsim3d.units import kmh_to_mps
 
 VEHICLE_TYPE_FIELDS = (
@@ -105,8 +107,10 @@ class MeasuredRun:
     ``recorded``: the record, arrays ``time_s``, ``position_m`` (lead vehicle's centre),
     ``speed_mps``, ``coupler_A_n`` (tension positive) and, if recorded,
     ``brake_cylinder_frac``; both hold ``line``, each row's line in its file (header = 1).
-    ``track`` is in metres (:class:`GisFeatures`); the vehicle types
-    keep the format's SI keys."""
+    ``track`` is in metres (:class:`GisFeatures`), as track.csv gives it; ``route`` is the
+    one :class:`~trainsim3d.track.alignment.Alignment` built from it (as a GIS route is
+    loaded for a scenario: :func:`~trainsim3d.track.routes.alignment_from_gis`), from which
+    a replay takes its profile. The vehicle types keep the format's SI keys."""
 
     path: Path
     name: str
@@ -123,6 +127,7 @@ class MeasuredRun:
     consist: tuple
     vehicle_types: dict
     track: GisFeatures
+    route: Alignment
     controls: dict  # SI column -> np.ndarray (see the class docstring)
     recorded: dict  # SI column -> np.ndarray
 
@@ -382,7 +387,8 @@ def load_measured_run(path: str | Path) -> MeasuredRun:
         propagation_speed_mps=brakes["propagation_speed_mps"],
         coupler_model=model["coupler"], curve_resistance=model["curve_resistance"],
         aerodynamic=model["aerodynamic"], coupler_a=instr["coupler_A"], consist=tuple(consist),
-        vehicle_types=types, track=track, controls=controls_si(controls),
+        vehicle_types=types, track=track, route=alignment_from_gis(track),
+        controls=controls_si(controls),
         recorded=record_si(recorded))
 
 

@@ -18,7 +18,7 @@ from trainsim3d.longitudinal.controls import ControlEvent
 from trainsim3d.longitudinal.model import (BrakeSpec, BrakeSystem, TractionSpec, TrainModel,
                                            VehicleSpec, Zone, build_connections,
                                            linear_slack_row)
-from trainsim3d.longitudinal.profile import profile_from_gis
+from trainsim3d.longitudinal.profile import route_profile
 from trainsim3d.longitudinal.solver import solve, stable_step_s
 from trainsim3d.units import G_MPS2, mps_to_kmh
 from trainsim3d.validation.package import MeasuredRun
@@ -123,8 +123,10 @@ def build_replay_model(run: MeasuredRun, extensions=(), *,
         for i, veh in enumerate(vehicles):
             if veh.kind == "locomotive":
                 zones.append(Zone(vehicle=i, from_m=a * 1000.0, to_m=b * 1000.0, value=mu))
+    # one track per run: the profile of the run's one Alignment (as a scenario's)
+    profile = route_profile(run.route, train_length_m=sum(v.length_m for v in vehicles))
     model = TrainModel(vehicles=tuple(vehicles), connections=build_connections(vehicles),
-                       profile=profile_from_gis(run.track), brakes=brakes,
+                       profile=profile, brakes=brakes,
                        grade_sampling="centre", faults=faults, adhesion_zones=tuple(zones),
                        name=run.name)
     c = run.controls

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from trainsim3d.track.gis import read_gis_features
+from trainsim3d.track.routes import alignment_from_gis
 from trainsim3d.units import kmh_to_mps, mps_to_kmh
 from trainsim3d.validation.package import CONTROL_COLUMNS, Consist, MeasuredRun
 from trainsim3d.validation.replay import model_changes, replay
@@ -210,6 +211,7 @@ def make_small_package(out_dir: str | Path, *, seed: int, hidden=(), wagons: int
     with (out / "track.csv").open("w") as fh:
         fh.write("km,magnitude,type\n")
         fh.writelines(f"{km},{magnitude},{kind}\n" for km, magnitude, kind in SHORT_TRACK_ROWS)
+    track = read_gis_features(out / "track.csv")
     base = MeasuredRun(
         path=out, name=name, description="written by trainsim3d.validation.synthetic",
         start_position_m=float(start_km) * 1000.0, start_speed_mps=kmh_to_mps(start_speed_kmh),
@@ -218,7 +220,7 @@ def make_small_package(out_dir: str | Path, *, seed: int, hidden=(), wagons: int
         aerodynamic="lead_vehicle_total_mass", coupler_a=int(coupler_a),
         consist=(Consist("loco", 1, 1), Consist("loco", 1, 2), Consist("wagon", wagons, 1)),
         vehicle_types={"loco": dict(LOCOMOTIVE_TYPE), "wagon": dict(WAGON_TYPE)},
-        track=read_gis_features(out / "track.csv"),
+        track=track, route=alignment_from_gis(track),
         controls={k: np.array(v, float) for k, v in SHORT_CONTROLS.items()},
         recorded={"time_s": np.array([0.0, float(duration_s)])})
     return make_synthetic_run(base, out, hidden=hidden, seed=seed, name=name)

@@ -1,12 +1,9 @@
 """Track profile as the 1-D train sees it, against hand-computed integrals."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from trainsim3d.longitudinal.profile import profile_from_breakpoints, profile_from_gis
-from trainsim3d.track.gis import read_gis_features
+from trainsim3d.longitudinal.profile import profile_from_breakpoints
 
 
 def _ramp():
@@ -34,13 +31,3 @@ def test_values_means_and_elevation_match_closed_forms():
     # beyond the ends the end values are held
     assert p.elevation_m(-50.0) == pytest.approx(0.0)
     assert p.sin_grade_at(5000.0) == pytest.approx(0.01)
-
-
-def test_gis_profile_is_exact_at_the_features():
-    path = Path(__file__).resolve().parents[3] / "track" / "gis" / "sample_offset_track.csv"
-    features = read_gis_features(path)
-    p = profile_from_gis(features)
-    s = np.array([12000.0, 12500.0, 13000.0, 14500.0])
-    grade = features.grade_at(s)
-    np.testing.assert_allclose(p.sin_grade_at(s), grade / np.sqrt(1 + grade ** 2), rtol=1e-12)
-    np.testing.assert_allclose(p.curvature_at(s), np.abs(features.curvature_at(s)), rtol=1e-12)
