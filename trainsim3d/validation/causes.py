@@ -37,6 +37,8 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
+from trainsim3d.forces.traction import (adhesion_limit_n, power_limited_dynamic_brake_n,
+                                        power_limited_traction_n)
 from trainsim3d.units import G_MPS2
 from trainsim3d.validation.compare import max_gain_interval
 from trainsim3d.validation.reconcile import estimate_offset_km
@@ -58,7 +60,7 @@ class Cause(Protocol):
 
 OFFSET_GRID_KM = (-0.2, -0.1, 0.0, 0.1, 0.2)
 ZONE_MARGIN_KM = 0.1
-ADHESION_ZONE_LENGTHS_KM = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.5)
+ADHESION_POLISH_EVALUATIONS = 30  # Nelder-Mead simulations after the locator's starts
 
 
 @dataclass(frozen=True)
@@ -416,6 +418,156 @@ def linear_fault_zones(ev: Evaluator, base=(), *, candidates: int = LOCATOR_CAND
     return chosen
 
 
+ADHESION_MU_GRID = 28        # coefficients the adhesion locator tries (log-spaced)
+ADHESION_MU_LOW = 0.02       # lowest coefficient it tries (ice; the registry allows 0.005)
+ADHESION_EDGE_STEP_KM = 0.1  # grid of zone edges of the adhesion locator
+ADHESION_ROWS = 400          # record samples it uses (every k-th: the residual is smoothed)
+ADHESION_SPEED_SMOOTH_S = 10.0  # moving mean of the recorded speed the efforts are taken at
+
+
+def _full_notch_effort_n(vt: dict, speed_mps: np.ndarray, braking: np.ndarray) -> np.ndarray:
+    """Effort (N, >= 0) of a locomotive type at full notch and *speed_mps*: the traction law
+    where not *braking*, the dynamic-brake law (with its fade) where it is, both the laws of
+    :mod:`trainsim3d.forces.traction` (the declared model's ``power_limited`` law)."""
+    out = np.empty(speed_mps.size)
+    for k, (v, b) in enumerate(zip(speed_mps, braking)):
+        if b:
+            out[k] = power_limited_dynamic_brake_n(float(v), 1.0, vt["max_dynamic_brake_N"],
+                                                   vt["max_dynamic_brake_power_W"])
+        else:
+            out[k] = power_limited_traction_n(float(v), 1.0, vt["max_traction_N"],
+                                              vt["max_traction_power_W"])
+    return out
+
+
+def linear_adhesion_zones(ev: Evaluator, base=(), *,
+                          candidates: int = LOCATOR_CANDIDATES) -> list:
+    """Adhesion zones proposed by the work-energy balance of the train, best first:
+    ``[(sse_reduction, adhesion_coefficient, from_km, to_km), ...]``; a global search over
+    the coefficient and both zone edges, with no simulation beyond the one of *base*.
+
+    Worked in the position domain like :func:`linear_fault_zones`: at the lead vehicle's
+    kilometre point ``s`` the record's kinetic energy per unit mass ``e = v^2 / 2`` departs
+    from the simulation's by ``de(s)``, and for the (rigid) train of mass ``M``
+    ``d(de)/ds = K(s) / M - sum_j dF_j(s) 1[a <= s - beta_j <= b] / M``.
+    ``K = sum_j (F_j(v_rec) - F_j(v_sim)) - (R(v_rec) - R(v_sim))`` is the change of the
+    speed-dependent forces between the simulated and the recorded speed (every locomotive's
+    effort at the notch it runs in the simulation, the Davis ``cv`` and aerodynamic terms),
+    known from the record itself; ``beta_j`` is locomotive ``j``'s distance behind the lead.
+    A cap does not depend on the speed: inside the zone the locomotive gives
+    ``min(F_j(v_rec), mu m_j g)`` (:func:`~trainsim3d.forces.traction.adhesion_limit_n`, for
+    traction and dynamic brake alike, as in the 1-D kernel), so the force it loses is
+    ``dF_j = max(|F_j(v_rec)| - mu m_j g, 0)``, evaluated at the *recorded* speed: a
+    linearisation about the simulation (as the fault locator makes) would keep the capped
+    locomotive's power-curve feedback, which the cap removes. The effort at the recorded
+    speed is the simulated one scaled by the full-notch envelope's ratio (the notch is
+    linear in the law).
+
+    With ``g_j(s) = integral dF_j / M ds``, locomotive ``j`` removes ``P_j(s, a + beta_j) -
+    P_j(s, b + beta_j)`` from ``y(s) = de(s) - integral K / M ds``, where ``P_j(s, X) =
+    (g_j(s) - g_j(X)) 1[s >= X]``. On a grid of edges ``z_k`` the columns ``Q_k = sum_j
+    P_j(., z_k + beta_j)`` make every zone's prediction ``Q_b - Q_a``; the squared error of
+    every pair ``a < b`` then follows from one Gram matrix ``Q^T W Q`` per coefficient (the
+    fitting blocks weighted 1, the held-out blocks 0). The best pair of each coefficient on a
+    log grid is kept; proposals closer than ``LOCATOR_DISTINCT_KM`` at both edges and within
+    15 % in the coefficient count as one.
+
+    References
+    ----------
+    CHOU_XIA_2007
+    """
+    sim = ev.simulate(base)
+    run = ev.run
+    locos = _locomotives(run)
+    if sim.locomotive_force_n is None or not locos:
+        return []
+    names = run.vehicle_type_names()
+    types = [run.vehicle_types[name] for name in names]
+    n = sim.time_s.size
+    s_km = np.maximum.accumulate(np.asarray(run.recorded["position_m"][:n] / 1000.0, float))
+    sim_km = np.maximum.accumulate(np.asarray(sim.distance_km, float))
+    if not s_km[-1] > s_km[0] or not sim_km[-1] > sim_km[0]:
+        return []
+    interval = float(np.median(np.diff(sim.time_s))) if n > 1 else 1.0
+    everywhere = np.ones(n, dtype=bool)
+    v_rec = _masked_moving_mean(np.asarray(run.recorded["speed_mps"][:n], float), everywhere,
+                                int(round(ADHESION_SPEED_SMOOTH_S / interval)) | 1)
+    v_rec = np.maximum(v_rec, 0.0)
+    v_sim = np.interp(s_km, sim_km, sim.speed_kmh) / 3.6
+    inside = ev.fit_mask[:n] & (s_km <= sim_km[-1])
+    r = _masked_moving_mean(0.5 * (np.asarray(run.recorded["speed_mps"][:n], float) ** 2
+                                   - v_sim ** 2), inside, int(round(ONSET_SMOOTH_S / interval)))
+    masses = np.array([vt["mass_kg"] for vt in types])
+    total_mass = float(masses.sum())
+    ds_m = np.diff(s_km, prepend=s_km[0]) * 1000.0
+    # K: speed-dependent forces at the recorded speed minus at the simulated one
+    b_total = float(sum(vt["davis_cv_Ns_per_m_kg"] * m for vt, m in zip(types, masses)))
+    if run.aerodynamic == "lead_vehicle_total_mass":
+        c_total = types[0]["davis_ca_Ns2_per_m2_kg"] * total_mass
+    elif run.aerodynamic == "per_vehicle":
+        c_total = float(sum(vt["davis_ca_Ns2_per_m2_kg"] * m for vt, m in zip(types, masses)))
+    else:
+        c_total = 0.0
+    known = -(b_total * (v_rec - v_sim) + c_total * (v_rec ** 2 - v_sim ** 2))
+    effort_rec, betas = [], []
+    for col, i in enumerate(locos):
+        force = np.interp(s_km, sim_km, sim.locomotive_force_n[:, col])
+        braking = force < 0.0
+        at_sim = _full_notch_effort_n(types[i], v_sim, braking)
+        at_rec = _full_notch_effort_n(types[i], v_rec, braking)
+        ratio = np.where(at_sim > 0.0, at_rec / np.maximum(at_sim, 1e-9), 1.0)
+        f_rec = force * ratio
+        known += f_rec - force
+        effort_rec.append(np.abs(f_rec))
+        betas.append(float(np.median(sim.distance_km - sim.locomotive_km[:, col])))
+    y = r - np.cumsum(known * ds_m) / total_mass
+    lo_km, hi_km, _ = _route_km(ev)
+    edges = np.arange(lo_km, hi_km + 1e-9, ADHESION_EDGE_STEP_KM)
+    rows = np.unique(np.linspace(0, n - 1, min(ADHESION_ROWS, n)).astype(int))
+    sw = np.sqrt(inside[rows].astype(float))
+    yw = sw * y[rows]
+    yy = float(yw @ yw)
+    if not yy > 0.0:
+        return []
+    mu_full = max(max(vt["max_traction_N"], vt["max_dynamic_brake_N"])
+                  / adhesion_limit_n(vt["mass_kg"], 1.0) for vt in (types[i] for i in locos))
+    found = []
+    pair = edges[None, :] > edges[:, None]  # [a, b] with a < b
+    for mu in np.geomspace(ADHESION_MU_LOW, mu_full, ADHESION_MU_GRID):
+        q = np.zeros((rows.size, edges.size))
+        for col, i in enumerate(locos):
+            lost = np.maximum(effort_rec[col] - adhesion_limit_n(masses[i], mu), 0.0)
+            g = np.cumsum(lost * ds_m) / total_mass
+            enter = edges + betas[col]  # lead position where the locomotive reaches an edge
+            g_at = np.interp(enter, s_km, g)
+            q += np.where(s_km[rows, None] >= enter[None, :], g[rows, None] - g_at[None, :],
+                          0.0)
+        v = sw[:, None] * q
+        gram = v.T @ v
+        c = yw @ v
+        diag = np.diag(gram)
+        # y predicted as Q_b - Q_a: sse = |y - Q_b + Q_a|^2
+        sse = (yy + 2.0 * c[:, None] - 2.0 * c[None, :] + diag[:, None] + diag[None, :]
+               - 2.0 * gram)
+        sse = np.where(pair, sse, np.inf)
+        for flat in np.argsort(sse, axis=None)[: 10 * candidates]:
+            ia, ib = np.unravel_index(flat, sse.shape)
+            found.append((float(yy - sse[ia, ib]), float(mu), float(edges[ia]),
+                          float(edges[ib])))
+    found.sort(key=lambda z: -z[0])
+    chosen: list = []
+    for z in found:
+        if z[0] <= 0.0:
+            break
+        if any(abs(z[2] - w[2]) < LOCATOR_DISTINCT_KM and abs(z[3] - w[3]) < LOCATOR_DISTINCT_KM
+               and abs(math.log(z[1] / w[1])) < 0.15 for w in chosen):
+            continue
+        chosen.append(z)
+        if len(chosen) >= candidates:
+            break
+    return chosen
+
+
 def _nelder_mead(f, x0, steps, *, maxfev: int):
     x0 = np.asarray(x0, float)
     simplex = [x0] + [x0 + np.eye(len(x0))[i] * steps[i] for i in range(len(x0))]
@@ -481,28 +633,20 @@ def fit_locomotive_fault(ev: Evaluator, base, spec: Cause) -> CandidateFit:
 
 
 def fit_adhesion_limit(ev: Evaluator, base, spec: Cause) -> CandidateFit:
+    """The adhesion cap: starting zones and coefficients from the global locator
+    (:func:`linear_adhesion_zones`), each simulated, then Nelder-Mead on
+    ``(log mu, from_km, to_km)`` from the best.
+
+    Without the locator the fit scanned zone ends and coefficients from where a whole-route
+    cap best explained the residual (about 120 simulations), and on a climb it could settle in
+    a needle minimum near a stall or on a short zone with too low a coefficient; the locator's
+    proposals come from the whole record at once. Where it proposes nothing (no locomotive
+    effort above any cap), the whole-route signature gives the start."""
     run = ev.run
     before = ev.simulations
     tracked = _Tracked(ev, base, spec)
     lo_km, hi_km, behind = _route_km(ev)
-    names = run.vehicle_type_names()
     locos = _locomotives(run)
-    mu_full = min(max(run.vehicle_types[names[i]]["max_traction_N"],
-                      run.vehicle_types[names[i]]["max_dynamic_brake_N"])
-                  / (run.vehicle_types[names[i]]["mass_kg"] * G_MPS2) for i in locos)
-    d = run.recorded["position_m"] / 1000.0
-    starts = []
-    for fraction in (0.6, 0.35, 0.2):
-        whole = {"adhesion_coefficient": round(fraction * mu_full, 4), "from_km": lo_km,
-                 "to_km": hi_km}
-        tracked(whole)
-        first, last, total = _signature_interval(ev, base, spec.extension(whole))
-        starts.append((total, whole["adhesion_coefficient"], float(d[first]),
-                       float(d[last] - behind[locos[-1]])))
-    starts.sort(reverse=True)
-    _, mu0, a0, b0 = starts[0]
-    if b0 <= a0:
-        b0 = a0 + 0.2
 
     def f_zone(x):
         a, b = sorted((float(np.clip(x[1], lo_km, hi_km)), float(np.clip(x[2], lo_km, hi_km))))
@@ -510,37 +654,24 @@ def fit_adhesion_limit(ev: Evaluator, base, spec: Cause) -> CandidateFit:
         return tracked({"adhesion_coefficient": round(mu, 5), "from_km": round(a, 4),
                         "to_km": round(b, 4)})
 
-    # the signature's end runs on where the whole-route cap still bites: scan the zone's
-    # end, then the coefficient on that zone (coarse), then all three together
-    for length in ADHESION_ZONE_LENGTHS_KM:
-        f_zone((math.log(mu0), a0, a0 + length))
-    b0 = tracked.best()[0]["to_km"]
-    for mu in np.geomspace(0.1 * mu_full, 0.8 * mu_full, 6):
-        f_zone((math.log(mu), a0, b0))
-    mu0 = tracked.best()[0]["adhesion_coefficient"]
-    _nelder_mead(f_zone, (math.log(mu0), a0, b0), (0.15, 0.2, 0.2), maxfev=40)
-    # second round: a short zone with too low a coefficient costs about the same traction as
-    # a longer one with the right coefficient, and the first round can settle on the short
-    # one (a miss measured on a synthetic run: 0.060 over 0.5 km found for 0.096 over 1.7 km).
-    # Scan the zone's end again at the coefficient found and at a 1.5 times higher one, from
-    # the start found and from where the nominal model departs from the record, then polish.
-    best = tracked.best()[0]
-    mu1, a1 = best["adhesion_coefficient"], best["from_km"]
-    zone_starts = [a1]
-    onset = departure_index(ev, base)
-    if onset is not None and abs(float(d[onset]) - a1) > 0.1:
-        zone_starts.append(float(d[onset]))
-    for a in zone_starts:
-        for mu in (mu1, 1.5 * mu1):
-            for length in ADHESION_ZONE_LENGTHS_KM:
-                f_zone((math.log(mu), a, a + length))
-    best = tracked.best()[0]
-    for mu in np.geomspace(0.7 * best["adhesion_coefficient"],
-                           1.4 * best["adhesion_coefficient"], 5):
-        f_zone((math.log(mu), best["from_km"], best["to_km"]))
+    proposals = linear_adhesion_zones(ev, base)
+    for _, mu, a, b in proposals:
+        f_zone((math.log(mu), a, b))
+    if not proposals:
+        names = run.vehicle_type_names()
+        mu_full = min(max(run.vehicle_types[names[i]]["max_traction_N"],
+                          run.vehicle_types[names[i]]["max_dynamic_brake_N"])
+                      / (run.vehicle_types[names[i]]["mass_kg"] * G_MPS2) for i in locos)
+        d = run.recorded["position_m"] / 1000.0
+        whole = {"adhesion_coefficient": round(0.35 * mu_full, 4), "from_km": lo_km,
+                 "to_km": hi_km}
+        tracked(whole)
+        first, last, _ = _signature_interval(ev, base, spec.extension(whole))
+        a0, b0 = float(d[first]), float(d[last] - behind[locos[-1]])
+        f_zone((math.log(whole["adhesion_coefficient"]), a0, max(b0, a0 + 0.2)))
     best = tracked.best()[0]
     _nelder_mead(f_zone, (math.log(best["adhesion_coefficient"]), best["from_km"],
-                          best["to_km"]), (0.1, 0.15, 0.15), maxfev=30)
+                          best["to_km"]), (0.1, 0.15, 0.15), maxfev=ADHESION_POLISH_EVALUATIONS)
     return _finish(ev, tracked, 3, "adhesion_coefficient", before)
 
 
