@@ -40,7 +40,23 @@ def _print_text(d) -> None:
         params = ", ".join(f"{k}={v:.4g}" for k, v in c["parameters"].items())
         print(f"  {i:>4}  {c['cause']:<20} {c['test_gain_pct']:>12.1f}% "
               f"{c['criterion']:>9.3f}  {params}")
-    print(f"cause: {data['cause']}: {data['explanation']}")
+    if data["ambiguous"]:
+        print(f"cause: ambiguous between {' and '.join(c['cause'] for c in data['confounded_causes'])}")
+        for c in data["confounded_causes"]:
+            print(f"  {c['cause']}: {c['explanation']} (held-out gain {c['test_gain_pct']:.1f} %, "
+                  f"criterion {c['criterion']:.3f})")
+        print(f"  ranking margin {data['ranking']['margin']:.3f} +- "
+              f"{data['ranking']['margin_sigma']:.3f} (one standard deviation; confounded "
+              f"below {data['criterion']['ambiguity_sigmas']:g}); to separate them:")
+        for e in data["separating_evidence"]:
+            print(f"  - {e['text']}")
+    else:
+        print(f"cause: {data['cause']}: {data['explanation']}")
+        r = data["ranking"]
+        if r["runner_up"] and r["margin"] is not None:
+            sigma = (f" +- {r['margin_sigma']:.3f}" if r["margin_sigma"] is not None else "")
+            print(f"  ahead of {r['runner_up']} by a margin of {r['margin']:.3f}{sigma} "
+                  "(held-out criterion at the solver step)")
     b, e = data["baseline"], data["extended"]
     print(f"speed RMSE {b['speed_rmse_kmh']:.3f} -> {e['speed_rmse_kmh']:.3f} km/h, coupler_A "
           f"RMSE {b['coupler_A_rmse_kN']:.1f} -> {e['coupler_A_rmse_kN']:.1f} kN; gain "

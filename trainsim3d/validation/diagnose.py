@@ -59,6 +59,8 @@ from trainsim3d.errors import InputError, closest_name
 from trainsim3d.validation.causes import CandidateFit, refine
 from trainsim3d.validation.compare import (by_position, concentration, error_summary,
                                            normalised_mse, residuals)
+from trainsim3d.validation.confounded import (AMBIGUITY_SIGMAS, ranking_margin,
+                                              separating_evidence)
 from trainsim3d.validation.evaluate import Evaluator
 from trainsim3d.validation.package import MeasuredRun
 from trainsim3d.validation.reconcile import estimate_offset_km
@@ -73,6 +75,9 @@ RESIDUAL_RUNNERS_UP = 2  # second-stage candidates fitted on top of the chosen c
 RESIDUAL_NOISE_FACTOR = 3.0  # extended RMSE above this many noise sigmas: a residual remains
 POLISH_EVALUATIONS = (6, 12)  # solver-step simulations polishing 1 / several parameters
 CONFIRM_TOP = 2  # best candidates polished and re-scored at the solver's own step
+MARGIN_METHOD = ("standard deviation of the held-out log margin from the paired per-block "
+                 "differences of the normalised squared residual (held-out blocks as the "
+                 "independent samples)")
 
 @dataclass(frozen=True)
 class RankedCandidate:
@@ -116,6 +121,14 @@ class Diagnosis:
     wall_s: float = 0.0
     pointwise_gain_pct: float = 0.0  # 100 (1 - sqrt(J_ext / J_base)), whole record
     jitter_gain_pct: float = 0.0  # 100 (1 - sqrt(Q_ext / Q_base)), whole record
+    # the runner-up at the solver step: its margin (criterion difference) and the margin's
+    # standard deviation (confounded.ranking_margin), and whether the two are confounded
+    runner_up: str = ""
+    ranking_margin: float = float("nan")
+    margin_sigma: float = float("nan")
+    ambiguous: bool = False
+    confounded: tuple = ()  # ({"cause", "parameters", "explanation", ...}, ...) when ambiguous
+    separating_evidence: tuple = ()  # ({"kind", "text", ...}, ...) when ambiguous
 
     @property
     def extensions(self) -> tuple:
@@ -148,12 +161,23 @@ class Diagnosis:
             "simulations": self.simulations,
             "solver_step_simulations": self.fine_simulations, "wall_s": self.wall_s,
             "criterion": {"param_penalty": PARAM_PENALTY, "min_gain": MIN_GAIN,
-                          "held_out": "alternate blocks of the record"},
+                          "held_out": "alternate blocks of the record",
+                          "ambiguity_sigmas": AMBIGUITY_SIGMAS},
+            "ambiguous": self.ambiguous,
+            "ranking": {"runner_up": self.runner_up, "margin": _num(self.ranking_margin),
+                        "margin_sigma": _num(self.margin_sigma),
+                        "uncertainty": MARGIN_METHOD},
+            "confounded_causes": list(self.confounded),
+            "separating_evidence": list(self.separating_evidence),
         }
 
 
 def _clean(parameters: dict) -> dict:
     return {k: (int(v) if k == "vehicle" else float(v)) for k, v in parameters.items()}
+
+
+def _num(x: float):
+    return float(x) if math.isfinite(x) else None
 
 
 def _pct(before: float, after: float) -> float:
@@ -375,6 +399,37 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
         if crit < 0.0 and gain >= MIN_GAIN and (best_fine is None or crit < best_fine[0]):
             best, best_fine = r, (crit, polished)
     chosen = best is not None
+    runner, margin, margin_sigma, ambiguous = "", math.nan, math.nan, False
+    confounded_with, evidence = (), ()
+    if chosen:
+        # the runner-up at the solver step, and whether it is confounded with the best
+        others_fine = [(c["criterion"], r) for r, c in
+                       ((r, confirmed[r.fit.cause]) for r in to_confirm)
+                       if r.fit.cause != best.fit.cause]
+        if others_fine:
+            crit2, r2 = min(others_fine, key=lambda x: x[0])
+            runner = r2.fit.cause
+            margin = crit2 - best_fine[0]
+            c2 = confirmed[runner]
+            passes = crit2 < 0.0 and c2["test_gain_pct"] >= 100.0 * MIN_GAIN
+            pointwise = best.fit.statistic == r2.fit.statistic == "objective"
+            if pointwise:
+                ext_a = (Extension(best.fit.cause, best_fine[1]),)
+                ext_b = (Extension(runner, c2["parameters"]),)
+                m = ranking_margin(ev, ext_a, ext_b, fine=True)
+                margin_sigma = m["sigma"]
+                ambiguous = passes and margin < AMBIGUITY_SIGMAS * margin_sigma
+                if ambiguous:
+                    say(f"{best.fit.cause} and {runner} are confounded: naming the evidence "
+                        "that would separate them")
+                    evidence = tuple(separating_evidence(ev, ext_a[0], ext_b[0]))
+                    confounded_with = tuple(
+                        {"cause": name, "parameters": _clean(p),
+                         "explanation": describe(name, p),
+                         "test_gain_pct": confirmed[name]["test_gain_pct"],
+                         "criterion": confirmed[name]["criterion"]}
+                        for name, p in ((best.fit.cause, best_fine[1]),
+                                        (runner, c2["parameters"])))
     notes = []
     second = []
     if chosen:
@@ -391,8 +446,10 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
         chosen_ext = (Extension(cause, params),)
         chosen_test = (ev.scores(chosen_ext, part="test")
                        + (ev.speed_objective(chosen_ext, part="test"),))
+        # (a cause confounded with the chosen one explains the same part of the record)
         others = [o.fit.cause for o in ranked[:1 + RESIDUAL_RUNNERS_UP]
-                  if o.fit.cause != cause and o.test_gain >= MIN_GAIN]
+                  if o.fit.cause != cause and o.test_gain >= MIN_GAIN
+                  and not (ambiguous and o.fit.cause == runner)]
         if others:
             say(f"fitting {', '.join(others)} on top of {cause}")
         second = _fit_all(ev, others, chosen_ext, workers=workers, block_s=block_s,
@@ -444,9 +501,16 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
         offset = estimate_offset_km(run).offset_km
     except InputError:
         offset = float("nan")
+    explanation = describe(cause, params)
+    if ambiguous:
+        a, b = confounded_with
+        explanation = (f"ambiguous: {a['cause']} ({a['explanation']}) or {b['cause']} "
+                       f"({b['explanation']}) explain the record about equally well (held-out "
+                       f"margin {margin:.3f} against a standard deviation of "
+                       f"{margin_sigma:.3f}); the extended model shown is {cause}'s")
     return Diagnosis(
         run_name=run.name, cause=cause, parameters=_clean(params),
-        explanation=describe(cause, params), baseline=baseline, extended=extended,
+        explanation=explanation, baseline=baseline, extended=extended,
         gain_pct=gain, candidates=tuple(ranked), nominal_test_objective=nominal_test[0],
         noise_sigma=dict(ev.sigma), offset_estimate_km=offset,
         residual_remains=residual_remains, residual_notes=tuple(notes),
@@ -455,4 +519,6 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
         confirmed=confirmed,
         simulations=ev.total_simulations, fine_simulations=ev.fine_simulations,
         wall_s=time.perf_counter() - start, pointwise_gain_pct=pointwise_gain,
-        jitter_gain_pct=jitter_gain)
+        jitter_gain_pct=jitter_gain, runner_up=runner, ranking_margin=margin,
+        margin_sigma=margin_sigma, ambiguous=ambiguous, confounded=confounded_with,
+        separating_evidence=evidence)

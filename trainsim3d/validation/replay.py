@@ -152,6 +152,9 @@ class ReplayResult:
     # kilometre point of its centre, at the recorded times (used to locate zone causes)
     locomotive_force_n: np.ndarray | None = None
     locomotive_km: np.ndarray | None = None
+    # every coupler's force (kN, columns front to rear) at the recorded times, only when
+    # asked for (``replay(..., all_couplers=True)``: what a second instrumented coupler sees)
+    coupler_forces_kn: np.ndarray | None = None
 
     def columns(self) -> dict:
         return {"time_s": self.time_s, "distance_km": self.distance_km,
@@ -164,8 +167,9 @@ class ReplayResult:
 
 
 def replay(run: MeasuredRun, extensions=(), *, dt_s: float | None = None,
-           until_s: float | None = None) -> ReplayResult:
-    """Simulate the package (declared model + *extensions*) at its recorded times."""
+           until_s: float | None = None, all_couplers: bool = False) -> ReplayResult:
+    """Simulate the package (declared model + *extensions*) at its recorded times
+    (``all_couplers``: every coupler's force too, not only the instrumented one's)."""
     model, events = build_replay_model(run, extensions)
     t_rec = run.recorded["time_s"]
     t_end = float(t_rec[-1] if until_s is None else min(until_s, t_rec[-1]))
@@ -205,7 +209,11 @@ def replay(run: MeasuredRun, extensions=(), *, dt_s: float | None = None,
         coupler_a_kn=np.interp(times, t_sim, result.coupler_force_n[:, k]) / 1000.0,
         brake_fraction=np.interp(times, t_sim, result.brake_fraction[:, 0]),
         locomotive_force_n=per_locomotive(result.traction_n, 1.0),
-        locomotive_km=per_locomotive(result.position_m, 1e-3))
+        locomotive_km=per_locomotive(result.position_m, 1e-3),
+        coupler_forces_kn=(np.column_stack([np.interp(times, t_sim, result.coupler_force_n[:, c])
+                                            for c in range(result.coupler_force_n.shape[1])])
+                           / 1000.0 if all_couplers and result.coupler_force_n.shape[1]
+                           else None))
 
 
 def rmse(a, b) -> float:

@@ -102,6 +102,32 @@ def _table(rows: list[list], header: list[str]) -> str:
     return "\n".join(out) + "</table>"
 
 
+def _cause_html(data: dict) -> str:
+    """The cause paragraph: one cause with its margin over the runner-up, or, when two are
+    confounded, both, the margin with its standard deviation and the separating evidence."""
+    r = data["ranking"]
+    if not data["ambiguous"]:
+        text = (f"<p><b>Cause: {html.escape(data['cause'])}</b>: "
+                f"{html.escape(describe(data['cause'], data['parameters']))}.</p>")
+        if r["runner_up"] and r["margin"] is not None:
+            sigma = f" &plusmn; {r['margin_sigma']:.3f}" if r["margin_sigma"] is not None else ""
+            text += (f"<p>Ahead of {html.escape(r['runner_up'])} by a held-out margin of "
+                     f"{r['margin']:.3f}{sigma}.</p>")
+        return text
+    names = " and ".join(html.escape(c["cause"]) for c in data["confounded_causes"])
+    items = "".join(f"<li><b>{html.escape(c['cause'])}</b>: {html.escape(c['explanation'])} "
+                    f"(held-out gain {c['test_gain_pct']:.1f} %, criterion "
+                    f"{c['criterion']:.3f})</li>" for c in data["confounded_causes"])
+    evidence = "".join(f"<li>{html.escape(e['text'])}</li>"
+                       for e in data["separating_evidence"])
+    return (f"<p><b>Cause: ambiguous between {names}</b>: both explain the record about "
+            f"equally well on the held-out part.</p><ul>{items}</ul>"
+            f"<p>Ranking margin {r['margin']:.3f} &plusmn; {r['margin_sigma']:.3f} (one "
+            f"standard deviation: {html.escape(r['uncertainty'])}); confounded below "
+            f"{data['criterion']['ambiguity_sigmas']:g} standard deviations.</p>"
+            f"<p>What would separate them:</p><ul>{evidence}</ul>")
+
+
 def write_report(run: MeasuredRun, diagnosis: Diagnosis, out_dir: str | Path) -> Path:
     """Write ``baseline.csv``, ``extended.csv``, ``diagnosis.json``, the plots and
     ``report.html`` into *out_dir*; return the report's path."""
@@ -130,8 +156,7 @@ def write_report(run: MeasuredRun, diagnosis: Diagnosis, out_dir: str | Path) ->
     body = f"""<html><head><meta charset="utf-8"><title>Diagnosis of {html.escape(run.name)}</title>
 </head><body>
 <h1>Diagnosis of measured run {html.escape(run.name)}</h1>
-<p><b>Cause: {html.escape(data['cause'])}</b>: {html.escape(describe(data['cause'],
-                                                                      data['parameters']))}.</p>
+{_cause_html(data)}
 <p>Gain: {data['gain_pct']:.1f} % (noise-normalised RMS error of speed and coupler_A force);
 {data['simulations']} simulations, {data['wall_s']:.1f} s.</p>
 {_table(err_rows, ['model', 'speed RMSE (km/h)', 'coupler_A RMSE (kN)'])}
