@@ -2,8 +2,11 @@
 
 Runs the disclosed sample (206 vehicles, 1858 s, a control-log offset) and a synthetic run of
 the same train and route hiding a running-resistance error; prints run, vehicles, duration,
-candidates, simulations (fitting-step + solver-step), wall seconds and the chosen cause.
-Requirement: under 5 minutes each on the project machine (target 1 minute).
+candidates, simulations (fitting-step + solver-step), wall seconds, CPU seconds (this process
+and its worker processes) and the chosen cause, and the load average before and after.
+Target: under 1 minute of wall time each on the project machine (2 cores) when it is quiet;
+on a shared machine the CPU seconds are the figure that predicts it (about half of them is the
+wall time with both cores to itself, the fits running in two processes).
 
     .venv/bin/python benchmarks/bench_diagnose.py [--only sample]
 """
@@ -11,6 +14,8 @@ Requirement: under 5 minutes each on the project machine (target 1 minute).
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -22,6 +27,13 @@ from trainsim3d.validation.synthetic import make_synthetic_run
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "tests" / "data" / "measured-runs" / "sample-offset"
+
+
+def cpu_s() -> float:
+    """CPU seconds of this process and of its finished children (the worker pools)."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def main() -> None:
@@ -44,17 +56,21 @@ def main() -> None:
                                   name="synthetic-resistance-1.25")
         runs.append(("synthetic-resistance-1.25", load_measured_run(path)))
     header = ("run", "vehicles", "duration_s", "candidates", "simulations", "fit_sims",
-              "solver_step_sims", "wall_s", "cause", "parameters")
+              "solver_step_sims", "wall_s", "cpu_s", "load_before", "load_after", "cause",
+              "parameters")
     rows = []
     for name, run in runs:
-        start = time.perf_counter()
+        load_before = os.getloadavg()[0]
+        start, cpu0 = time.perf_counter(), cpu_s()
         d = diagnose(run)
         wall = time.perf_counter() - start
+        cpu = cpu_s() - cpu0
+        load_after = os.getloadavg()[0]
         data = d.as_dict()
         rows.append((name, run.vehicle_count, f"{run.recorded['time_s'][-1]:.0f}",
                      len(DEFAULT_CANDIDATES), d.simulations,
                      d.simulations - d.fine_simulations, d.fine_simulations, f"{wall:.1f}",
-                     d.cause, ", ".join(f"{k}={v:.4g}" for k, v in data["parameters"].items())))
+                     f"{cpu:.1f}", f"{load_before:.1f}", f"{load_after:.1f}", d.cause, ", ".join(f"{k}={v:.4g}" for k, v in data["parameters"].items())))
         print(f"{name}: {d.cause} {data['parameters']}; speed RMSE "
               f"{data['baseline']['speed_rmse_kmh']:.3f} -> {data['extended']['speed_rmse_kmh']:.3f}"
               f" km/h, coupler_A {data['baseline']['coupler_A_rmse_kN']:.1f} -> "

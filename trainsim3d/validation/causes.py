@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
+from trainsim3d.errors import InputError
 from trainsim3d.forces.traction import (adhesion_limit_n, power_limited_dynamic_brake_n,
                                         power_limited_traction_n)
 from trainsim3d.units import G_MPS2
@@ -120,6 +121,23 @@ def _finish(ev: Evaluator, tracked: _Tracked, n_params: int, curve_name: str,
                         curve=tracked.curve(curve_name),
                         simulations=ev.simulations - sims_before, test_jitter=test_jitter,
                         statistic=tracked.statistic, test_speed_objective=test_speed)
+
+
+def unobservable_fit(ev: Evaluator, base, spec: Cause) -> CandidateFit:
+    """A one-parameter cause that cannot change this run (its registry entry's
+    ``observable`` says so, e.g. a brake delay with no air-brake application in the log):
+    scored as *base* itself, with the parameter at the end of its fitting range nearest to
+    the declared model, and no simulation beyond *base*'s (which the other fits share)."""
+    (p,) = spec.parameters
+    params = {p.name: float(p.fit_high)}
+    before = ev.simulations
+    fit_value = ev.objective(tuple(base), part="fit")
+    test_value, test_jitter = ev.scores(tuple(base), part="test")
+    return CandidateFit(cause=spec.name, parameters=params, fit_objective=fit_value,
+                        test_objective=test_value, n_parameters=1,
+                        simulations=ev.simulations - before, test_jitter=test_jitter,
+                        statistic=spec.statistic,
+                        test_speed_objective=ev.speed_objective(tuple(base), part="test"))
 
 
 def _scalar_search(f, name: str, grid: np.ndarray, *, log: bool, xatol: float,
@@ -211,7 +229,10 @@ def fit_input_offset(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     before = ev.simulations
     tracked = _Tracked(ev, base, spec)
     already = sum(e.parameters["offset_km"] for e in base if e.cause == spec.name)
-    estimate = estimate_offset_km(ev.run).offset_km - already
+    try:
+        estimate = estimate_offset_km(ev.run).offset_km - already
+    except InputError:  # a log whose rows the record does not pass (e.g. a single row
+        estimate = 0.0  # before the record starts): no speed information to reconcile
     centres = [estimate] if abs(estimate) < 1e-9 else [estimate, 0.0]
     seen = set()
     for c in centres:

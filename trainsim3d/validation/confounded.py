@@ -13,11 +13,14 @@ the two candidates' held-out mean squared normalised residuals (``compare.normal
 The residuals are correlated from sample to sample (slack action, the slow speed error), so
 the samples are not independent; the held-out part's blocks (``block_s`` each, one block of
 the fitting part between two of them) are taken as the independent samples. Per held-out
-block ``k`` the paired difference ``d_k = J_b,k - J_a,k`` of the block means (same samples,
-same record noise) is formed; the standard error of their sample-weighted mean, divided by
-``sqrt(J_a J_b)`` (delta method), is the standard deviation of the log margin. It contains the
-record's noise (each block's chi-square of ``n`` samples scatters by ``sqrt(2/n)`` times its
-mean for pure noise) and the slack train's chaotic scatter alike. Two candidates are
+block ``k`` with block means ``a_k``, ``b_k`` (same samples, same record noise: paired) the
+block's influence on the log ratio is ``u_k = (b_k - J_b) / J_b - (a_k - J_a) / J_a`` (delta
+method), and the standard deviation of the log margin is ``sqrt(K / (K - 1) sum w_k^2
+u_k^2)`` with the blocks' sample weights ``w_k`` (batch means). For two models that differ
+little (``J_a ~ J_b``) this is the standard error of the mean paired difference over
+``sqrt(J_a J_b)``. It contains the record's noise (each block's chi-square of ``n`` samples
+scatters by ``sqrt(2/n)`` times its mean for pure noise) and the slack train's chaotic
+scatter alike. Two candidates are
 *confounded* when the margin is below ``AMBIGUITY_SIGMAS`` of these standard deviations.
 """
 
@@ -66,16 +69,15 @@ def ranking_margin(ev, ext_a, ext_b, *, fine: bool = True) -> dict:
     db = np.array([eb[:n][test & (blocks == k)].mean() for k in ids])
     ja = float(np.sum(counts * da) / counts.sum())
     jb = float(np.sum(counts * db) / counts.sum())
-    d = db - da
+    ja, jb = max(ja, 1e-300), max(jb, 1e-300)
+    # each block's influence on log(J_b / J_a) (delta method, paired)
+    u = (db - jb) / jb - (da - ja) / ja
     w = counts / counts.sum()
-    mean_d = float(np.sum(w * d))
     if ids.size > 1:
-        se = math.sqrt(float(np.sum(w ** 2 * (d - mean_d) ** 2)) * ids.size / (ids.size - 1))
+        sigma = math.sqrt(float(np.sum(w ** 2 * u ** 2)) * ids.size / (ids.size - 1))
     else:
-        se = math.inf
-    scale = math.sqrt(max(ja * jb, 1e-300))
-    return {"log_margin": math.log(max(jb, 1e-300) / max(ja, 1e-300)), "sigma": se / scale,
-            "blocks": int(ids.size)}
+        sigma = math.inf
+    return {"log_margin": math.log(jb / ja), "sigma": sigma, "blocks": int(ids.size)}
 
 
 def _zone(params: dict) -> tuple[float, float] | None:

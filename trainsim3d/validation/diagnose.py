@@ -33,10 +33,24 @@ Procedure (each step a plain function of the run and the candidates):
    that only follows the noise (or the chaos) of the fitting part does not carry over to the
    held-out part; the margin also absorbs model error shared by every candidate, e.g.
    integration differences in slack-action transients). Otherwise the diagnosis is ``none``.
-4. The chosen cause's parameters are polished on the whole record (not those fitted at the
-   solver step already: :func:`_confirm`); the runners-up are then
-   fitted on top of it to tell whether a residual remains that a second cause explains.
-5. Baseline and extended simulations at the solver's own step give the reported errors and
+   The runner-up is confirmed too unless the fitting step already puts it more than
+   ``CONFIRM_MARGIN`` plus ``AMBIGUITY_SIGMAS`` standard deviations of the margin behind.
+   A cause that cannot change the run at all (the registry entry's ``observable``: a brake
+   delay without an air-brake application in the log) is scored as the nominal model, without
+   simulations.
+4. Confounded causes (:mod:`trainsim3d.validation.confounded`): the margin of the runner-up
+   (its criterion minus the best's, at the solver step when both were confirmed) is given with
+   its standard deviation from the held-out blocks (batch means of the paired per-block
+   residuals). When both pass and the margin is below ``AMBIGUITY_SIGMAS`` standard
+   deviations, the diagnosis is *ambiguous*: both causes are listed with their parameters,
+   the evidence that would separate them is named (the coupler and the locomotive where the
+   two explanations differ most, the speeds run in a zone), and the extended model shown is
+   the better-ranked one's.
+5. The chosen cause's parameters are polished on the whole record (not those fitted at the
+   solver step already: :func:`_confirm`); the runners-up are fitted on top of the cause as
+   confirmed, side by side with that polish, to tell whether a residual remains that a
+   second cause explains.
+6. Baseline and extended simulations at the solver's own step give the reported errors and
    the gain over the whole record, ``gain_pct = 100 (1 - sqrt(S_ext / S_base))`` with the
    chosen cause's statistic (the reduction of the RMS error; ``pointwise_gain_pct`` and
    ``jitter_gain_pct`` give both).
@@ -75,6 +89,11 @@ RESIDUAL_RUNNERS_UP = 2  # second-stage candidates fitted on top of the chosen c
 RESIDUAL_NOISE_FACTOR = 3.0  # extended RMSE above this many noise sigmas: a residual remains
 POLISH_EVALUATIONS = (6, 12)  # solver-step simulations polishing 1 / several parameters
 CONFIRM_TOP = 2  # best candidates polished and re-scored at the solver's own step
+# a runner-up more than this (plus AMBIGUITY_SIGMAS of the margin's standard deviation) behind
+# the best at the fitting step is not confirmed at the solver step: the fitting step moves a
+# candidate's criterion by less than 0.1 in the runs measured (0.003 to 0.045 for the zone
+# causes on 206-vehicle runs), so such a margin does not reverse
+CONFIRM_MARGIN = 1.0
 MARGIN_METHOD = ("standard deviation of the held-out log margin from the paired per-block "
                  "differences of the normalised squared residual (held-out blocks as the "
                  "independent samples)")
@@ -126,6 +145,7 @@ class Diagnosis:
     runner_up: str = ""
     ranking_margin: float = float("nan")
     margin_sigma: float = float("nan")
+    margin_step: str = "solver"  # where the margin was measured ("solver" or "fitting" step)
     ambiguous: bool = False
     confounded: tuple = ()  # ({"cause", "parameters", "explanation", ...}, ...) when ambiguous
     separating_evidence: tuple = ()  # ({"kind", "text", ...}, ...) when ambiguous
@@ -165,7 +185,7 @@ class Diagnosis:
                           "ambiguity_sigmas": AMBIGUITY_SIGMAS},
             "ambiguous": self.ambiguous,
             "ranking": {"runner_up": self.runner_up, "margin": _num(self.ranking_margin),
-                        "margin_sigma": _num(self.margin_sigma),
+                        "margin_sigma": _num(self.margin_sigma), "step": self.margin_step,
                         "uncertainty": MARGIN_METHOD},
             "confounded_causes": list(self.confounded),
             "separating_evidence": list(self.separating_evidence),
@@ -268,7 +288,10 @@ def _fit_in_worker(args) -> tuple:
     run, block_s, sigma, cause, base = args
     ev = Evaluator(run, block_s=block_s, sigma=sigma)
     fit = fit_candidate(cause, ev, base)
-    return fit, ev.simulations, ev.fine_simulations
+    # the fitted model's simulation goes back with the fit (the ranking margin reads it)
+    shared = ev.cached_results([tuple(base) + (Extension(cause, fit.parameters),)],
+                               fine=fit.fine)
+    return fit, ev.simulations, ev.fine_simulations, shared
 
 
 def _fit_all(ev: Evaluator, causes, base=(), *, workers: int, block_s: float, say) -> list:
@@ -284,16 +307,29 @@ def _fit_all(ev: Evaluator, causes, base=(), *, workers: int, block_s: float, sa
             say(f"fitting {cause}")
             out.append(fit_candidate(cause, ev, base))
         return out
-    say(f"fitting {', '.join(causes)} in {min(workers, len(causes))} processes")
+    out = [None] * len(causes)
+    # a cause that cannot change this run is scored here, from the base simulation that this
+    # evaluator holds already (a worker would simulate it again)
+    pooled = []
+    for i, c in enumerate(causes):
+        spec = CAUSES[c]
+        if spec.observable is not None and not spec.observable(ev.run):
+            out[i] = fit_candidate(c, ev, base)
+        else:
+            pooled.append(i)
+    if not pooled:
+        return out
+    say(f"fitting {', '.join(causes[i] for i in pooled)} in "
+        f"{min(workers, len(pooled))} processes")
     # the most expensive fits first (the registry's fit_cost), so that the pool's last task
     # is a short one
-    order = sorted(range(len(causes)), key=lambda i: (CAUSES[causes[i]].fit_cost, i))
+    order = sorted(pooled, key=lambda i: (CAUSES[causes[i]].fit_cost, i))
     tasks = [(ev.run, block_s, dict(ev.sigma), causes[i], tuple(base)) for i in order]
-    with _pool(min(workers, len(causes))) as pool:
+    with _pool(min(workers, len(pooled))) as pool:
         done = list(pool.map(_fit_in_worker, tasks))
-    out = [None] * len(causes)
-    for i, (fit, sims, fine_sims) in zip(order, done):
+    for i, (fit, sims, fine_sims, shared) in zip(order, done):
         out[i] = fit
+        ev.add_solver_step_results(shared)
         ev.simulations += sims
         ev.fine_simulations += fine_sims
     return out
@@ -326,7 +362,7 @@ def _confirm_all(ev: Evaluator, ranked_fits, *, workers: int, block_s: float) ->
     workers' solver-step results join this evaluator's cache, so the results (and what is
     simulated afterwards) do not depend on the number of workers."""
     fits = [r.fit for r in ranked_fits]
-    if workers <= 1 or len(fits) < 2:
+    if workers <= 1 or not fits:
         return _fine_objectives(ev, ()), [_confirm(ev, f) for f in fits]
     with _pool(min(workers, len(fits))) as pool:
         futures = [pool.submit(_confirm_in_worker, (ev.run, block_s, dict(ev.sigma), f))
@@ -340,6 +376,44 @@ def _confirm_all(ev: Evaluator, ranked_fits, *, workers: int, block_s: float) ->
         ev.add_solver_step_results(cached)
         out.append((polished, j))
     return nominal, out
+
+
+def _polish(ev: Evaluator, fit: CandidateFit, start_fit: CandidateFit) -> dict:
+    """The chosen cause's parameters polished on the whole record at the solver step (a fit
+    made at the solver step already stays as confirmed)."""
+    if fit.fine:
+        return dict(start_fit.parameters)
+    return refine(start_fit, ev, spec=CAUSES[fit.cause], part="all",
+                  maxfev=POLISH_EVALUATIONS[fit.n_parameters > 1])
+
+
+def _polish_in_worker(args) -> tuple:
+    run, block_s, sigma, fit, start_fit = args
+    ev = Evaluator(run, block_s=block_s, sigma=sigma)
+    params = _polish(ev, fit, start_fit)
+    shared = ev.cached_results([(Extension(fit.cause, params),)], fine=True)
+    return params, ev.simulations, ev.fine_simulations, shared
+
+
+def _polish_and_second_stage(ev: Evaluator, fit, start_fit, others, stage_ext, *,
+                             workers: int, block_s: float) -> tuple[dict, list]:
+    """The polish of the chosen cause on the whole record (:func:`_polish`) and the
+    second-stage fits of *others* on top of *stage_ext*, side by side when ``workers > 1``
+    (they are independent: the second stage starts from the cause as confirmed)."""
+    if workers <= 1 or fit.fine:
+        params = _polish(ev, fit, start_fit)
+        return params, _fit_all(ev, others, stage_ext, workers=workers, block_s=block_s,
+                                say=lambda text: None)
+    with _pool(1) as pool:
+        future = pool.submit(_polish_in_worker, (ev.run, block_s, dict(ev.sigma), fit,
+                                                 start_fit))
+        second = _fit_all(ev, others, stage_ext, workers=max(workers - 1, 1),
+                          block_s=block_s, say=lambda text: None)
+        params, sims, fine_sims, shared = future.result()
+    ev.simulations += sims
+    ev.fine_simulations += fine_sims
+    ev.add_solver_step_results(shared)
+    return params, second
 
 
 def check_candidates(candidates) -> None:
@@ -386,21 +460,50 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
     say("confirming the best candidates at the solver step")
     # the coarse step screens (any held-out improvement); the solver step decides: each
     # candidate is polished on the fitting part at the solver step, then scored
-    to_confirm = [r for r in ranked[:CONFIRM_TOP] if r.test_gain > 0.0]
+    screened = [r for r in ranked[:CONFIRM_TOP] if r.test_gain > 0.0]
+    # the runner-up is confirmed too unless the fitting step puts it clearly behind: more than
+    # CONFIRM_MARGIN plus AMBIGUITY_SIGMAS standard deviations of the margin
+    to_confirm, coarse = screened[:1], None
+    if len(screened) > 1:
+        a, b = screened[0].fit, screened[1].fit
+        close = True
+        if a.statistic == b.statistic == "objective":
+            m = ranking_margin(ev, (Extension(a.cause, a.parameters),),
+                               (Extension(b.cause, b.parameters),), fine=False)
+            coarse = (b.cause, screened[1].criterion - screened[0].criterion, m["sigma"])
+            close = coarse[1] < CONFIRM_MARGIN + AMBIGUITY_SIGMAS * coarse[2]
+        if close:
+            to_confirm = screened
     fine_nominal, confirmations = _confirm_all(ev, to_confirm, workers=workers,
                                                block_s=block_s)
     best, best_fine = None, None
     confirmed: dict = {}
-    for r, (polished, j) in zip(to_confirm, confirmations):
+
+    def judge(r, polished, j):
+        nonlocal best, best_fine
         gain = _fine_gain(j, fine_nominal, r.fit.statistic)
         crit = math.log(max(1.0 - gain, 1e-12)) + PARAM_PENALTY * r.fit.n_parameters
         confirmed[r.fit.cause] = {"parameters": _clean(polished), "test_gain_pct": 100 * gain,
                                   "criterion": crit}
         if crit < 0.0 and gain >= MIN_GAIN and (best_fine is None or crit < best_fine[0]):
             best, best_fine = r, (crit, polished)
+
+    for r, (polished, j) in zip(to_confirm, confirmations):
+        judge(r, polished, j)
+    if best is None and len(to_confirm) < len(screened):
+        # the leader did not confirm: the runner-up gets its turn
+        extra = screened[len(to_confirm):]
+        for r, (polished, j) in zip(extra, _confirm_all(ev, extra, workers=workers,
+                                                        block_s=block_s)[1]):
+            judge(r, polished, j)
+        to_confirm = screened
     chosen = best is not None
     runner, margin, margin_sigma, ambiguous = "", math.nan, math.nan, False
+    margin_step = "solver"
     confounded_with, evidence = (), ()
+    if chosen and coarse is not None and coarse[0] not in confirmed:
+        # the runner-up clearly behind at the fitting step: its margin from there
+        runner, margin, margin_sigma, margin_step = coarse[0], coarse[1], coarse[2], "fitting"
     if chosen:
         # the runner-up at the solver step, and whether it is confounded with the best
         others_fine = [(c["criterion"], r) for r, c in
@@ -433,29 +536,27 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
     notes = []
     second = []
     if chosen:
-        say(f"polishing {best.fit.cause} on the whole record")
         cause = best.fit.cause
-        params = dict(best.fit.parameters)
         start_fit = CandidateFit(cause=cause, parameters=best_fine[1],
                                  fit_objective=best.fit.fit_objective,
                                  test_objective=best.fit.test_objective,
                                  n_parameters=best.fit.n_parameters)
-        params = (dict(best_fine[1]) if best.fit.fine else
-                  refine(start_fit, ev, spec=CAUSES[cause], part="all",
-                         maxfev=POLISH_EVALUATIONS[best.fit.n_parameters > 1]))
-        chosen_ext = (Extension(cause, params),)
-        chosen_test = (ev.scores(chosen_ext, part="test")
-                       + (ev.speed_objective(chosen_ext, part="test"),))
+        # the second stage is fitted on top of the cause as confirmed (polished on the fitting
+        # part at the solver step), so that it runs while the polish on the whole record does
+        stage_ext = (Extension(cause, best_fine[1]),)
+        chosen_test = (ev.scores(stage_ext, part="test")
+                       + (ev.speed_objective(stage_ext, part="test"),))
         # (a cause confounded with the chosen one explains the same part of the record)
         others = [o.fit.cause for o in ranked[:1 + RESIDUAL_RUNNERS_UP]
                   if o.fit.cause != cause and o.test_gain >= MIN_GAIN
                   and not (ambiguous and o.fit.cause == runner)]
-        if others:
-            say(f"fitting {', '.join(others)} on top of {cause}")
-        second = _fit_all(ev, others, chosen_ext, workers=workers, block_s=block_s,
-                          say=lambda text: None)
-        chosen_fine_test = (ev.scores(chosen_ext, part="test", fine=True)
-                            + (ev.speed_objective(chosen_ext, part="test", fine=True),)
+        say(f"polishing {cause} on the whole record"
+            + (f"; fitting {', '.join(others)} on top of it" if others else ""))
+        params, second = _polish_and_second_stage(ev, best.fit, start_fit, others, stage_ext,
+                                                  workers=workers, block_s=block_s)
+        chosen_ext = (Extension(cause, params),)
+        chosen_fine_test = (ev.scores(stage_ext, part="test", fine=True)
+                            + (ev.speed_objective(stage_ext, part="test", fine=True),)
                             if any(f.fine for f in second) else None)
         second_ranked = rank(second, chosen_test, chosen_fine_test)
         second = second_ranked
@@ -520,5 +621,5 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
         simulations=ev.total_simulations, fine_simulations=ev.fine_simulations,
         wall_s=time.perf_counter() - start, pointwise_gain_pct=pointwise_gain,
         jitter_gain_pct=jitter_gain, runner_up=runner, ranking_margin=margin,
-        margin_sigma=margin_sigma, ambiguous=ambiguous, confounded=confounded_with,
+        margin_sigma=margin_sigma, margin_step=margin_step, ambiguous=ambiguous, confounded=confounded_with,
         separating_evidence=evidence)

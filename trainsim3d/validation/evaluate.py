@@ -109,6 +109,12 @@ class Evaluator:
         """The cached solver-step simulations (to hand to another evaluator of the same run)."""
         return {k: v for k, v in self._cache.items() if k and k[0] == "fine"}
 
+    def cached_results(self, extension_lists, *, fine: bool = False) -> dict:
+        """The cached simulations of *extension_lists* (to hand to another evaluator of the
+        same run with :meth:`add_solver_step_results`)."""
+        keys = [(("fine",) if fine else ()) + _key(tuple(e)) for e in extension_lists]
+        return {k: self._cache[k] for k in keys if k in self._cache}
+
     def add_solver_step_results(self, results: dict) -> None:
         """Take over solver-step simulations made by another evaluator of the same run
         (not counted again: the other evaluator counted them)."""

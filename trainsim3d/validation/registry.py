@@ -52,6 +52,9 @@ class Cause:
     statistic: str = "objective"  # "objective" (pointwise) or "jitter" (coupler-force level)
     fit_cost: int = 9  # expensive fits first in the worker pool (lower = earlier)
     in_control_log: bool = False  # the effect lives in the control log, not the train
+    # observable(run) -> False when the cause cannot change this run's simulation at all
+    # (then it is scored as the nominal model without a simulation: causes.unobservable_fit)
+    observable: Callable | None = None
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -69,6 +72,12 @@ def _interval_is_ordered(cause: str, p: dict) -> None:
     if p["from_km"] > p["to_km"]:
         raise InputError(f"cause '{cause}': the zone is reversed: from_km = {p['from_km']:g} km "
                          f"is beyond to_km = {p['to_km']:g} km")
+
+
+def _has_air_brake(run) -> bool:
+    """A brake command's propagation changes the run only if the control log applies the air
+    brake somewhere (the dynamic brake acts on each locomotive at once)."""
+    return bool((run.controls["brake"] > 0.0).any())
 
 
 def _apply_none(changes: ModelChanges, p: dict, run) -> None:
@@ -146,7 +155,7 @@ CAUSES: dict[str, Cause] = {c.name: c for c in (
           (Parameter("propagation_speed_mps", "m/s", 1.0, 1e4, 20.0, 2000.0, 6, log=True),),
           "the brake command travels down the train at {propagation_speed_mps:.0f} m/s "
           "instead of reaching every vehicle at once", _apply_brake_delay,
-          fitter=fitters.fit_scalar),
+          fitter=fitters.fit_scalar, observable=_has_air_brake),
     Cause("adhesion_limit",
           (Parameter("adhesion_coefficient", "", 0.005, 2.0, log=True), _FROM_KM, _TO_KM),
           "locomotive traction is capped by adhesion mu = {adhesion_coefficient:.3f} between "
@@ -254,4 +263,6 @@ def fit_candidate(name: str, ev, base=()):
     if c.fitter is None:
         raise InputError(f"cause '{name}' has no fitter; diagnosable causes: "
                          f"{', '.join(DIAGNOSABLE)}")
+    if c.observable is not None and not c.observable(ev.run):
+        return fitters.unobservable_fit(ev, tuple(base), c)
     return c.fitter(ev, tuple(base), c)
