@@ -21,7 +21,11 @@ Fitting strategy (coarse to fine, since the objectives are not smooth everywhere
   the whole route shows its signature; the interval of the record where that signature best
   explains the nominal residual (maximum-gain interval, on the fitting part only) gives the
   starting zone, refined by Nelder-Mead (``scipy.optimize.minimize``); the faulty vehicle is
-  then chosen among the locomotives of the group that fits best.
+  then chosen among the locomotives of the group that fits best. ``locomotive_fault`` also
+  starts from the zones of a linearised work-energy balance (:func:`linear_fault_zones`), and
+  ``adhesion_limit`` starts only from its global locator (:func:`linear_adhesion_zones`: the
+  coefficient and both edges at once, from the cap ``mu m g`` per locomotive against each
+  locomotive's effort at the recorded speed), then Nelder-Mead.
 
 References
 ----------
