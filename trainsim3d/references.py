@@ -251,6 +251,14 @@ _ENTRIES += (
         "FRANKLIN_2019", "Feedback Control of Dynamic Systems",
         authors=("G. F. Franklin", "J. D. Powell", "A. Emami-Naeini"), publisher="Pearson",
         year=2019, note="8th edition; section 4.3, PI control of a first-order plant."),
+    # ---- friction -----------------------------------------------------------------------------
+    Reference(
+        "HAESSIG_FRIEDLAND_1991", "On the modeling and simulation of friction",
+        authors=("D. A. Haessig", "B. Friedland"),
+        journal="Journal of Dynamic Systems, Measurement, and Control", volume="113",
+        issue="3", pages="354-362", year=1991,
+        note="Reset-integrator friction model (a stick spring whose extension stops growing "
+             "at the friction limit)."),
 )
 
 

@@ -16,7 +16,11 @@ and the rear car's front draft key K2 (no relative rotation of the two heads). I
 * **tail friction** (its eq. 4): the coupler tail's convex face rubbing in the follower under the
   compressive force ``Fc``: a stick spring-damper ``c s + d v`` while it holds
   (``|v| <= v_switch`` and ``|f| <= mu_stick Fc``), sliding friction ``sign(v) mu_slip Fc``
-  otherwise, nothing in tension;
+  otherwise, nothing in tension (:func:`tail_friction_n`). Its branches jump (at
+  ``|v| = v_switch`` and at ``v = 0`` while slipping), which an implicit solver cannot
+  iterate through: the 3-D model uses the **regularised** form
+  (:func:`tail_friction_regularised_n`, :func:`tail_friction_update`: a reset-integrator
+  stick spring, eq. 4's branch chosen once per step, a continuous law inside the step);
 * **forces at the draft keys** (force equilibrium of the bar, the 2016 VSD model's eq. 9): the
   bar carries its axial force ``F`` (tension positive) and, from the moments ``M1``, ``M2`` the
   cars apply to it at the keys (counter-clockwise positive), a shear ``(M1 + M2) / Lc``
@@ -29,6 +33,7 @@ References
 ----------
 CURVING_BRAKING, eqs. 3-4.
 TRAIN_TRACK_2016, eqs. 6-9.
+HAESSIG_FRIEDLAND_1991 (the reset-integrator friction model behind the regularised tail law).
 """
 
 from __future__ import annotations
@@ -103,6 +108,67 @@ def tail_friction_n(compression_n: float, slip_m: float, slip_rate_mps: float, *
         return -stick, True
     direction = math.copysign(1.0, slip_rate_mps if slip_rate_mps != 0.0 else stick)
     return -direction * mu_slip * compression_n, False
+
+
+def tail_friction_regularised_n(compression_n: float, elastic_m: float, slip_rate_mps: float,
+                                *, stick_stiffness_n_per_m: float,
+                                stick_damping_ns_per_m: float, mu_limit: float) -> float:
+    """Tail friction force inside one time step, continuous in the displacement and the rate.
+
+    ``f = -clamp(c z + d v, -mu_lim Fc, +mu_lim Fc)`` with ``z`` the stick spring's extension
+    (the tail's displacement since its anchor), ``v`` its rate, ``Fc`` the compressive force
+    (``f = 0`` in tension) and ``mu_lim`` the limit of the branch eq. 4 chose at the start of
+    the step (:func:`tail_friction_update`: ``mu_stick`` while sticking, ``mu_slip`` while
+    slipping). Below the limit this is eq. 4's stick force ``-(c s + d v)``; at the limit it
+    is its slip force ``-sign(v) mu Fc``. Unlike eq. 4 it has no jump at ``|v| = v_switch`` or
+    at ``v = 0``: a reversal while slipping unloads the stick spring over ``2 mu Fc / c`` of
+    travel (the contact's compliance) instead of flipping the force at once. Measured: eq. 4
+    itself, evaluated in every Newton iteration, stopped the 3-D solve of three C70 on R 500 m
+    when a compressed tail's rate hovered at ``v_switch`` (the force alternating between its
+    stick and slip values from one iteration to the next: 551 evaluations in the failing step,
+    against 5-30 in the steps before).
+
+    References
+    ----------
+    CURVING_BRAKING, eq. 4.
+    HAESSIG_FRIEDLAND_1991 (reset-integrator model).
+    """
+    if compression_n <= 0.0:
+        return 0.0
+    limit = mu_limit * compression_n
+    trial = stick_stiffness_n_per_m * elastic_m + stick_damping_ns_per_m * slip_rate_mps
+    return -min(max(trial, -limit), limit)
+
+
+def tail_friction_update(compression_n: float, elastic_m: float, slip_rate_mps: float, *,
+                         stick_stiffness_n_per_m: float, stick_damping_ns_per_m: float,
+                         switch_speed_mps: float, mu_stick: float, mu_slip: float
+                         ) -> tuple[float, float]:
+    """Eq. 4's branch on a converged state: the stick spring's extension and the friction
+    limit for the next step, ``(z_next, mu_lim)``.
+
+    Sticking (eq. 4: ``|v| <= v_switch`` and ``|c z + d v| <= mu_stick Fc``): ``z`` kept,
+    limit ``mu_stick``. Slipping: limit ``mu_slip`` and the spring reset to hold the slip force,
+    ``z = sign(v) mu_slip Fc / c`` (the reset integrator: the tail slides and the spring's
+    extension stops growing). In tension, or without a stick spring: ``z = 0``, limit
+    ``mu_stick`` (the tail re-sticks where it is when it is loaded again).
+
+    References
+    ----------
+    CURVING_BRAKING, eq. 4.
+    HAESSIG_FRIEDLAND_1991 (reset-integrator model).
+    """
+    if compression_n <= 0.0 or stick_stiffness_n_per_m <= 0.0:
+        return 0.0, mu_stick
+    _, sticking = tail_friction_n(
+        compression_n, elastic_m, slip_rate_mps, stick_stiffness_n_per_m=stick_stiffness_n_per_m,
+        stick_damping_ns_per_m=stick_damping_ns_per_m, switch_speed_mps=switch_speed_mps,
+        mu_stick=mu_stick, mu_slip=mu_slip)
+    if sticking:
+        return elastic_m, mu_stick
+    trial = stick_stiffness_n_per_m * elastic_m + stick_damping_ns_per_m * slip_rate_mps
+    direction = math.copysign(1.0, slip_rate_mps if slip_rate_mps != 0.0 else trial)
+    return direction * mu_slip * compression_n / stick_stiffness_n_per_m, mu_slip
 
 
 def draft_key_lateral_forces_n(axial_force_n: float, theta_front_rad: float,

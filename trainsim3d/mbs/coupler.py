@@ -17,7 +17,11 @@ axes):
   within the swing angle, the **rotary stop** beyond theta_max (``k_b (alpha - sign(alpha)
   theta_max)``, curving-under-braking study eq. 3) and the **tail friction** of a compressed
   coupler (its eq. 4, stick-slip, acting at ``tail_radius_m`` from the key against the bar's
-  yaw relative to the car);
+  yaw relative to the car), in the regularised form of
+  :func:`~trainsim3d.forces.coupler_lateral.tail_friction_regularised_n`: eq. 4's branch is
+  chosen once per step, and inside the step the force is the stick spring clamped at the
+  branch's limit (eq. 4 itself, switching branch between Newton iterations, stopped the
+  solve; measured);
 * at K1 the **vertical friction** of the coupled heads (the 2016 VSD model's eqs. 10-12,
   :func:`~trainsim3d.forces.coupler_lateral.coupler_vertical_friction_n`) against their
   relative vertical speed ``Lc * (bar pitch rate relative to the front car)``, applied as a
@@ -65,7 +69,9 @@ import exudyn.itemInterface as eii
 from trainsim3d.errors import InputError
 from trainsim3d.forces import couplers as cp
 from trainsim3d.forces.coupler_lateral import (coupler_vertical_friction_n,
-                                               rotary_stop_moment_nm, tail_friction_n)
+                                               rotary_stop_moment_nm,
+                                               tail_friction_regularised_n,
+                                               tail_friction_update)
 from trainsim3d.mbs.speed_control import add_point_force, set_point_force
 from trainsim3d.mbs.system import BodyHandle, MbsModel
 from trainsim3d.params.mbs import CouplerEnd
@@ -112,29 +118,36 @@ class CouplerSpec:
 
 
 class _TailFriction:
-    """Stick-slip tail friction of one key: anchor angle committed once per step."""
+    """Tail friction of one key: the stick spring's anchor and the friction limit, both
+    committed once per step (:func:`~trainsim3d.forces.coupler_lateral.tail_friction_update`);
+    inside the step the continuous law of
+    :func:`~trainsim3d.forces.coupler_lateral.tail_friction_regularised_n`."""
 
     def __init__(self, data: CouplerEnd) -> None:
         self.data = data
         self.anchor_rad: float | None = None
+        self.mu_limit = data.tail_mu_stick
 
-    def moment(self, compression_n: float, yaw_rad: float, yaw_rate_radps: float
-               ) -> tuple[float, bool]:
+    def moment(self, compression_n: float, yaw_rad: float, yaw_rate_radps: float) -> float:
         """Friction moment on the bar about the key (N m, opposing its relative yaw)."""
         d = self.data
         anchor = yaw_rad if self.anchor_rad is None else self.anchor_rad
-        force, sticking = tail_friction_n(
+        force = tail_friction_regularised_n(
+            compression_n, d.tail_radius_m * (yaw_rad - anchor), d.tail_radius_m * yaw_rate_radps,
+            stick_stiffness_n_per_m=d.tail_stick_stiffness_n_per_m,
+            stick_damping_ns_per_m=d.tail_stick_damping_ns_per_m, mu_limit=self.mu_limit)
+        return d.tail_radius_m * force
+
+    def commit(self, compression_n: float, yaw_rad: float, yaw_rate_radps: float) -> None:
+        d = self.data
+        anchor = yaw_rad if self.anchor_rad is None else self.anchor_rad
+        elastic, self.mu_limit = tail_friction_update(
             compression_n, d.tail_radius_m * (yaw_rad - anchor), d.tail_radius_m * yaw_rate_radps,
             stick_stiffness_n_per_m=d.tail_stick_stiffness_n_per_m,
             stick_damping_ns_per_m=d.tail_stick_damping_ns_per_m,
             switch_speed_mps=d.tail_switch_speed_mps, mu_stick=d.tail_mu_stick,
             mu_slip=d.tail_mu_slip)
-        return d.tail_radius_m * force, sticking
-
-    def commit(self, compression_n: float, yaw_rad: float, yaw_rate_radps: float) -> None:
-        _, sticking = self.moment(compression_n, yaw_rad, yaw_rate_radps)
-        if not sticking or self.anchor_rad is None:
-            self.anchor_rad = yaw_rad  # slipping (or no load): it re-sticks from here
+        self.anchor_rad = yaw_rad - elastic / d.tail_radius_m
 
 
 @dataclass(frozen=True)
@@ -283,8 +296,7 @@ def _pin_law(state: _CouplerState, data: CouplerEnd, *, front: bool):
         # rotary stop: moment on the bar -M_stop, so the spring torque is +M_stop
         mz = float(rotary_stop_moment_nm(float(phi[2]), free_angle_rad=data.free_angle_rad,
                                          stiffness_nm_per_rad=data.stop_stiffness_nm_per_rad))
-        tail_moment, _ = tail.moment(compression, phi[2], omega[2])
-        mz -= tail_moment
+        mz -= tail.moment(compression, phi[2], omega[2])
         mx = my = 0.0
         if front:
             mx = ROLL_STIFFNESS_NM_PER_RAD * phi[0]

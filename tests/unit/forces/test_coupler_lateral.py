@@ -11,7 +11,9 @@ from trainsim3d.errors import InputError
 from trainsim3d.forces.coupler_lateral import (coupler_vertical_friction_n,
                                                draft_key_lateral_forces_n,
                                                rotary_stop_moment_nm, steady_curve_swing_angle_rad,
-                                               swing_angles_rad, tail_friction_n)
+                                               swing_angles_rad, tail_friction_n,
+                                               tail_friction_regularised_n,
+                                               tail_friction_update)
 
 
 def _car_on_circle(radius, centre_angle, half_bogie):
@@ -89,6 +91,48 @@ def test_tail_friction_sticks_then_slips_at_mu_fc():
     assert not stick and f == pytest.approx(-0.15e6)
     f, stick = tail_friction_n(1e6, 0.0, -0.01, **kw)  # fast: slipping against the motion
     assert not stick and f == pytest.approx(0.15e6)
+
+
+TAIL = dict(stick_stiffness_n_per_m=1e7, stick_damping_ns_per_m=1e4)
+SWITCH = dict(switch_speed_mps=1e-3, mu_stick=0.2, mu_slip=0.15)
+
+
+def test_regularised_tail_friction_is_eq4_inside_each_branch():
+    """Below its limit the regularised law is eq. 4's stick force -(c s + d v); at the slip
+    limit it is eq. 4's slip force -sign(v) mu_slip Fc; nothing in tension."""
+    fc = 1e6
+    for s, v in ((1e-3, 0.0), (-5e-3, 5e-4), (2e-3, -1e-3)):
+        eq4, stick = tail_friction_n(fc, s, v, **TAIL, **SWITCH)
+        assert stick
+        assert tail_friction_regularised_n(fc, s, v, **TAIL, mu_limit=0.2) == pytest.approx(eq4)
+    for v in (-0.01, 0.02):  # sliding: the spring held at the slip force (the update's reset)
+        z, mu = tail_friction_update(fc, 0.0, v, **TAIL, **SWITCH)
+        assert mu == 0.15 and z == pytest.approx(math.copysign(0.15 * fc / 1e7, v))
+        eq4, stick = tail_friction_n(fc, 0.0, v, **TAIL, **SWITCH)
+        assert not stick
+        assert tail_friction_regularised_n(fc, z, v, **TAIL, mu_limit=mu) == pytest.approx(eq4)
+    assert tail_friction_regularised_n(-1e5, 1e-3, 0.0, **TAIL, mu_limit=0.2) == 0.0
+    assert tail_friction_update(-1e5, 1e-3, 0.0, **TAIL, **SWITCH) == (0.0, 0.2)
+
+
+def test_regularised_tail_friction_has_no_jump_where_eq4_jumps():
+    """Eq. 4 jumps at |v| = v_switch (stick force to slip force) and, slipping, at v = 0
+    (sign flip); inside a step the regularised law is Lipschitz in v with constant d (the
+    stick damping), so a Newton iteration never meets a jump."""
+    fc, eps = 1e6, 1e-9
+    below, _ = tail_friction_n(fc, 1e-4, 1e-3 - eps, **TAIL, **SWITCH)
+    above, _ = tail_friction_n(fc, 1e-4, 1e-3 + eps, **TAIL, **SWITCH)
+    assert abs(above - below) > 1e5  # eq. 4: from -1010 N to -150 kN
+    for mu in (0.2, 0.15):
+        for v0, z in ((1e-3, 1e-4), (0.0, 0.15 * fc / 1e7)):
+            lo = tail_friction_regularised_n(fc, z, v0 - eps, **TAIL, mu_limit=mu)
+            hi = tail_friction_regularised_n(fc, z, v0 + eps, **TAIL, mu_limit=mu)
+            assert abs(hi - lo) <= 1e4 * 2 * eps * 1.000001
+    # a reversal while slipping: the force passes through zero over 2 mu Fc / c of travel
+    z, mu = tail_friction_update(fc, 0.0, 0.01, **TAIL, **SWITCH)
+    travel = np.linspace(0.0, -2.0 * 0.15 * fc / 1e7, 5)
+    forces = [tail_friction_regularised_n(fc, z + dz, 0.0, **TAIL, mu_limit=mu) for dz in travel]
+    assert forces == pytest.approx([-1.5e5, -7.5e4, 0.0, 7.5e4, 1.5e5])
 
 
 def test_rotary_stop_scalar_path_equals_the_array_path():

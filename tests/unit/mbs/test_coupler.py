@@ -17,8 +17,9 @@ import pytest
 from trainsim3d.errors import InputError
 from trainsim3d.forces.coupler_lateral import (draft_key_lateral_forces_n,
                                                rotary_stop_moment_nm,
-                                               steady_curve_swing_angle_rad)
+                                               steady_curve_swing_angle_rad, tail_friction_n)
 from trainsim3d.longitudinal.model import linear_slack_row
+from trainsim3d.mbs import coupler as coupler_module
 from trainsim3d.mbs.connectors import add_spring_damper
 from trainsim3d.mbs.coupler import CouplerSpec, add_coupler, add_end_coupler
 from trainsim3d.mbs.placement import track_pose
@@ -139,6 +140,71 @@ def test_rotary_stop_beyond_free_angle_follows_eq3_and_eq9():
     # the two stops' moments nearly cancel on a steady curve (opposite angles), yet their
     # shear (M1 + M2) / Lc changes H1 by about 20 %, twenty times the tolerance: not vacuous
     assert abs(h1 + force * math.sin(front)) > 0.1 * abs(force * math.sin(front))
+
+
+def test_tail_friction_through_stick_and_slip_keeps_newton_converging():
+    """Two cars on tangent track under 100 kN compression, the rear one shaken laterally
+    (20 kN at 2 Hz on soft lateral springs): the bar's yaw against the rear car passes the
+    tail's switch speed back and forth. With eq. 4 evaluated in every Newton iteration this
+    solve stopped at 0.21 s (the stick and slip forces alternating between iterations, as in
+    the C70 run on R 500 m that diverged at 4.57 s); with the regularised law it runs, and
+    the tail moment is eq. 4's: the slip moment -sign(v) mu_slip Fc r whenever the tail
+    slides faster than the switch speed, never more than mu_stick Fc r."""
+    route = build_alignment([ElementSpec("tangent", 300.0)])
+    model = MbsModel(settings=SolverSettings(newton_absolute_tolerance=1e-2))
+    cars = []
+    for k, s in enumerate((150.0, 150.0 - LENGTH_M), start=1):
+        p, frame = track_pose(route, s, height_m=1.0)
+        body = model.add_rigid_body(f"v{k}_body", mass_kg=1e5, inertia_kgm2=(1e5, 1.5e6, 1.5e6),
+                                    position_m=p, rotation=frame, gravity=False)
+        lateral = 1e9 if k == 1 else 1e6
+        for j, s_c in enumerate((s + HALF_BOGIE_M, s - HALF_BOGIE_M)):
+            pc, fr = track_pose(route, s_c, height_m=1.0)
+            add_spring_damper(model, (None, body), name=f"ground{k}{j}", point_m=pc, frame=fr,
+                              stiffness=(1e4, lateral, 1e9, 1e9, 0, 0),
+                              damping=(1e4, 1e3, 1e6, 0, 0, 0))
+        cars.append(Car(k, body))
+    end = load_mbs_wagon("c80").coupler
+    spec = CouplerSpec(draft_gear_row=linear_slack_row(stiffness_n_per_m=GEAR_N_PER_M,
+                                                       damping_ns_per_m=2e6, slack_m=SLACK_M),
+                       front=end, rear=end)
+    coupler = add_coupler(model, cars[0], cars[1], spec=spec, number=1)
+
+    def push(t_s):
+        return -1e5 * min(1.0, t_s / 0.3)
+
+    add_end_coupler(model, cars[0], end="front", number=1, force_n=push)
+    add_end_coupler(model, cars[1], end="rear", number=2, force_n=push)
+    model.add_force(cars[1].body, lambda t: (0.0, 2e4 * math.sin(4.0 * math.pi * t)
+                                             * min(1.0, t / 0.3), 0.0))
+    state = coupler._state
+    r = end.tail_radius_m
+    slipping, sticking = [], []
+
+    def record(_t_s):  # after the coupler's commit (registered later): the step's start
+        compression = max(-state.force_n, 0.0)
+        if compression < 0.5e5:
+            return
+        yaw = coupler.swing_angles_rad(model)[1]
+        rate = float(coupler_module._angular_velocity(model, state.k2)[2])
+        moment = state.tail_rear.moment(compression, yaw, rate)
+        if abs(r * rate) > end.tail_switch_speed_mps:
+            eq4, _ = tail_friction_n(compression, 0.0, r * rate,
+                                     stick_stiffness_n_per_m=end.tail_stick_stiffness_n_per_m,
+                                     stick_damping_ns_per_m=end.tail_stick_damping_ns_per_m,
+                                     switch_speed_mps=end.tail_switch_speed_mps,
+                                     mu_stick=end.tail_mu_stick, mu_slip=end.tail_mu_slip)
+            slipping.append((moment, r * eq4))
+        else:
+            sticking.append(abs(moment) / (end.tail_mu_stick * compression * r))
+
+    model.add_pre_step(record)
+    model.solve(2.0)
+    # both branches visited many times (measured: about 2700 of 4000 steps sliding)
+    assert len(slipping) > 500 and len(sticking) > 100
+    got, expected = np.array(slipping).T
+    assert got == pytest.approx(expected, rel=1e-9)
+    assert max(sticking) <= 1.0 + 1e-12
 
 
 def test_bad_coupler_input_is_refused():
