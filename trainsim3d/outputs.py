@@ -70,17 +70,21 @@ def check_output_file(path: str | Path, *, option: str = "-o") -> Path:
     return path
 
 
-def check_output_folder(path: str | Path, *, option: str = "-o", marker: str) -> Path:
+def check_output_folder(path: str | Path, *, option: str = "-o",
+                        marker: str | tuple[str, ...]) -> Path:
     """Check that the results folder *path* can be written (before any work is done).
 
     An existing folder is replaced only if it is empty or holds a previous run's results
-    (it has the file *marker*), never a folder of other files."""
+    (it has the file *marker*, or one of the files of a tuple of markers), never a folder of
+    other files."""
     path = Path(path).absolute()
+    markers = (marker,) if isinstance(marker, str) else tuple(marker)
     if path.exists() and not path.is_dir():
         raise InputError(f"{option} {path}: exists and is a file; expected a results folder")
-    if path.is_dir() and any(path.iterdir()) and not (path / marker).is_file():
-        raise InputError(f"{option} {path}: the folder holds other files and no {marker} "
-                         "(not a previous run's results); choose a new or empty folder")
+    if path.is_dir() and any(path.iterdir()) and not any((path / m).is_file() for m in markers):
+        raise InputError(f"{option} {path}: the folder holds other files and no "
+                         f"{' or '.join(markers)} (not a previous run's results); choose a new "
+                         "or empty folder")
     _check_place(path, option)
     return path
 

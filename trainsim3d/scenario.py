@@ -528,6 +528,11 @@ def _scenario_of(scenario_or_path, overrides) -> Scenario:
     return load_scenario(scenario_or_path, overrides=overrides)
 
 
+RESULT_MARKERS = ("summary.json", "metrics.json")
+"""Files that mark a folder as a previous run's results (1-D runs write ``summary.json``, 3-D
+and mixed runs ``metrics.json``): :func:`run_scenario` replaces such a folder, never another."""
+
+
 def run_scenario(scenario_or_path: Scenario | str | Path, *,
                  overrides: Mapping[str, object] | None = None,
                  output_dir: str | Path | None = None, progress: bool = False,
@@ -546,6 +551,9 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
         if output_dir is not None and Path(output_dir).is_dir():
             raise type(exc)(f"{exc}; {output_dir} still holds the previous run") from None
         raise
+    if output_dir is not None:
+        # before any solving, in every branch: a 3-D or mixed run is minutes of work
+        check_output_folder(output_dir, option="output folder", marker=RESULT_MARKERS)
     if scenario.fidelity == "3d":
         from trainsim3d.run3d import run_3d
 
@@ -561,7 +569,6 @@ def run_scenario(scenario_or_path: Scenario | str | Path, *,
                            output_dir=done.output_dir, wall_s=done.metrics["wall_s"])
     temporary = None
     if output_dir is not None:
-        check_output_folder(output_dir, option="output folder", marker="summary.json")
         temporary = partial_folder(output_dir, option="output folder")
     try:
         started = time.perf_counter()

@@ -33,6 +33,7 @@ from trainsim3d.validation.package import load_measured_run
 
 LATIN1 = "Gr\xfcnau"  # 'Grünau' in Latin-1: the byte 0xfc is not UTF-8
 BOM = "\ufeff"
+ROOT = Path(__file__).resolve().parents[2]
 
 SCENARIO = """\
 [meta]
@@ -555,6 +556,32 @@ def test_run_output_in_proc(tmp_path, capsys):
     _expect_one_line_error(capsys, ["run", str(folder / "scenario.toml"), "-o",
                                     "/proc/trainsim3d-bad-input", "--no-progress",
                                     "--no-plots"], ["/proc/trainsim3d-bad-input", "cannot write"])
+
+
+@pytest.mark.parametrize("scenario,runner", [
+    ("c70_curving_r500.toml", "trainsim3d.run3d.run_3d"),
+    ("derailment_c70_r500.toml", "trainsim3d.run_mixed.run_mixed_scenario")],
+    ids=["3d", "mixed"])
+def test_run_output_checked_before_a_3d_or_mixed_solve(tmp_path, capsys, monkeypatch,
+                                                        scenario, runner):
+    """The 3-D and mixed branches check -o before simulating, as the 1-D branch does (their
+    runs take minutes): the runner is never reached."""
+    module, name = runner.rsplit(".", 1)
+
+    def must_not_run(*_args, **_kwargs):
+        raise AssertionError(f"{runner} ran before the output folder was checked")
+
+    monkeypatch.setattr(f"{module}.{name}", must_not_run)
+    blocker = _write(tmp_path / "blocker", "a file\n")
+    _expect_one_line_error(capsys, ["run", str(ROOT / "scenarios" / scenario), "-o",
+                                    str(blocker / "out"), "--no-progress", "--no-plots"],
+                           ["output folder", "blocker", "is a file"])
+    other = tmp_path / "other"
+    _write(other / "notes.txt", "not a run\n")
+    _expect_one_line_error(capsys, ["run", str(ROOT / "scenarios" / scenario), "-o",
+                                    str(other), "--no-progress", "--no-plots"],
+                           ["other", "metrics.json"])
+    assert (other / "notes.txt").read_text() == "not a run\n"
 
 
 # --------------------------------------------------------------------------------------------
