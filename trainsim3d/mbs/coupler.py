@@ -35,11 +35,20 @@ check against ``F sin(theta)`` and eq. 9.
 
 State handling (as in the 1-D engine, where the law runs once per step): the gear state and
 the tail-friction anchors are committed once per accepted step, at its start, from the
-converged configuration. Inside the step the longitudinal force is *linearly implicit*: the
-law's force at the start of the step plus its tangent stiffness and damping (one-sided
-differences on a scratch copy of the state) times the change of gap and rate since then.
-Measured: evaluating the law itself inside Newton stopped the solver when the slack closed
-(the dead band's damping term makes the force jump from 0 to ``d * rate``: no root). The
+converged configuration. The law's rate argument is the *connection's* rate, the rate of the
+key-to-key stretch ``-d_x(K1) + d_x(K2)`` (what the 1-D engine's gap rate is: vehicle against
+vehicle), not the rate at K1 alone, which also holds the bar's own axial vibration on its K2
+pin (800 kg on 1e8 N/m, about 56 Hz). Inside the step the longitudinal force is *linearly
+implicit in the gap*: the law's force at the start of the step plus its tangent stiffness
+(a one-sided difference on a scratch copy of the state) times the change of the gap at K1;
+its rate terms are held over the step (explicit, as in the 1-D engine: ``d h / m`` of a
+2e6 N s/m gear between 1e5 kg cars is 0.01). Measured: evaluating the law itself inside
+Newton stopped the solver when the slack closed (the dead band's damping term makes the
+force jump from 0 to ``d * rate``: no root); and the law's rate tangent applied to the rate at
+K1 stopped the curving-under-braking run 0.84 s into its span: the MT-2 gear's low-speed
+compensation (MA_BAOSHEN eq. 11) falls with the deflection rate, a tangent of about
+-2e6 N s/m near a reversal, which on the bar's axial mode (pin damping 1e5 N s/m) is a
+damping ratio of about -3. The
 tail and vertical friction use the axial force committed at the start of the step as their
 normal force (one step, 0.5 ms, of lag). Measured: a vertical-friction switching speed of
 0.005 m/s stopped Newton when the slack closed under 1 MN; the wagon files use 0.05 m/s.
@@ -82,10 +91,8 @@ of interest, the value only has to keep it small)."""
 
 
 GAP_STEP_M = 1e-6
-RATE_STEP_MPS = 1e-5
-"""Steps of the one-sided differences that give the draft-gear law's tangent stiffness and
-damping once per step (1 um and 10 um/s: far below the slack and the laws' speed scales, far
-above round-off of forces of order 1e6 N)."""
+"""Step of the one-sided difference that gives the draft-gear law's tangent stiffness once per
+step (1 um: far below the slack, far above round-off of forces of order 1e6 N)."""
 
 
 class CoupledVehicle(Protocol):
@@ -238,26 +245,28 @@ class _CouplerState:
         self.gap_m = 0.0
         self.rate_mps = 0.0
         self.tangent_n_per_m = 0.0
-        self.tangent_ns_per_m = 0.0
         self.tail_front = _TailFriction(spec.front)
         self.tail_rear = _TailFriction(spec.rear)
         self.k1 = -1
         self.k2 = -1
 
-    def gear_force(self, gap_m: float, gap_rate_mps: float) -> float:
+    def gear_force(self, gap_m: float) -> float:
         """Force in the current Newton iteration: the law's force at the start of the step
-        plus its tangent stiffness and damping times the change since then (linearly
-        implicit; see the module docstring)."""
-        return (self.force_n + self.tangent_n_per_m * (gap_m - self.gap_m)
-                + self.tangent_ns_per_m * (gap_rate_mps - self.rate_mps))
+        plus its tangent stiffness times the change of the gap at K1 since then (linearly
+        implicit in the gap; the rate terms held: see the module docstring)."""
+        return self.force_n + self.tangent_n_per_m * (gap_m - self.gap_m)
 
     def gear_engaged(self, gap_m: float) -> bool:
         return abs(gap_m) > 0.5 * self.params[0, cp.P_SLACK]
 
     def force_now(self, model: MbsModel) -> float:
-        gap = -float(_displacement(model, self.k1)[0])
-        rate = -float(_velocity(model, self.k1)[0])
-        return self.gear_force(gap, rate)
+        return self.gear_force(-float(_displacement(model, self.k1)[0]))
+
+    def connection_rate_mps(self, model: MbsModel) -> float:
+        """Rate of the key-to-key stretch ``-d_x(K1) + d_x(K2)`` (m/s, stretching positive),
+        each element's axial rate in its own car's axes (the swing angles, a few degrees,
+        change it by under 0.1 %)."""
+        return -float(_velocity(model, self.k1)[0]) + float(_velocity(model, self.k2)[0])
 
     def _law(self, gap_m: float, rate_mps: float) -> float:
         self.scratch[:] = self.state
@@ -265,11 +274,10 @@ class _CouplerState:
 
     def commit(self, model: MbsModel) -> None:
         gap = -float(_displacement(model, self.k1)[0])
-        rate = -float(_velocity(model, self.k1)[0])
-        # tangents from the state before this step's update (one-sided differences)
+        rate = self.connection_rate_mps(model)
+        # tangent from the state before this step's update (one-sided difference)
         force = self._law(gap, rate)
         self.tangent_n_per_m = (self._law(gap + GAP_STEP_M, rate) - force) / GAP_STEP_M
-        self.tangent_ns_per_m = (self._law(gap, rate + RATE_STEP_MPS) - force) / RATE_STEP_MPS
         self.force_n = float(cp.coupler_force_n(self.params, self.state, 0, gap, rate))
         self.gap_m, self.rate_mps = gap, rate
         compression = max(-self.force_n, 0.0)
@@ -287,8 +295,7 @@ def _pin_law(state: _CouplerState, data: CouplerEnd, *, front: bool):
     def law(d, phi, v, omega):
         compression = max(-state.force_n, 0.0)
         if front:
-            gap, rate = -d[0], -v[0]
-            fx = -state.gear_force(gap, rate)  # bar receives +F along the car's x
+            fx = -state.gear_force(-d[0])  # bar receives +F along the car's x
         else:
             fx = k * d[0] + c * v[0]
         fy = k * d[1] + c * v[1]

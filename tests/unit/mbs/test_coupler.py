@@ -18,13 +18,14 @@ from trainsim3d.errors import InputError
 from trainsim3d.forces.coupler_lateral import (draft_key_lateral_forces_n,
                                                rotary_stop_moment_nm,
                                                steady_curve_swing_angle_rad, tail_friction_n)
-from trainsim3d.longitudinal.model import linear_slack_row
+from trainsim3d.longitudinal.model import connection_params, linear_slack_row
 from trainsim3d.mbs import coupler as coupler_module
 from trainsim3d.mbs.connectors import add_spring_damper
 from trainsim3d.mbs.coupler import CouplerSpec, add_coupler, add_end_coupler
 from trainsim3d.mbs.placement import track_pose
 from trainsim3d.mbs.system import MbsModel, SolverSettings
 from trainsim3d.params.mbs import load_mbs_wagon
+from trainsim3d.params.vehicles import load_vehicle
 from trainsim3d.track.alignment import ElementSpec, build_alignment
 
 R_M, HALF_BOGIE_M, KEY_M, LENGTH_M = 300.0, 4.1, 5.2, 12.0
@@ -205,6 +206,49 @@ def test_tail_friction_through_stick_and_slip_keeps_newton_converging():
     got, expected = np.array(slipping).T
     assert got == pytest.approx(expected, rel=1e-9)
     assert max(sticking) <= 1.0 + 1e-12
+
+
+def test_mt2_gear_loaded_slowly_gives_a_smooth_force():
+    """Two cars on tangent track pushed together by end forces rising at 100 kN/s through the
+    C80 connection's MT-2 gear (the 1-D engine's row): loaded slowly, the gear's low-speed
+    compensation (MA_BAOSHEN eq. 11) falls with the deflection rate. With the law's rate taken
+    at K1 it drove the bar's own axial mode on its K2 pin (negative damping): the force
+    chattered, 318 steps with jumps above 5 kN and an RMS change of 5.8 kN per step (and the
+    curving-under-braking run showed jumps of 33 kN between steps). With the connection's
+    rate (car key to car key) the force follows the push: measured 4 such steps, RMS 0.7 kN
+    per step, from the slack's closing (the gear's preload of 100 kN taken up at once)."""
+    route = build_alignment([ElementSpec("tangent", 300.0)])
+    model = MbsModel(settings=SolverSettings(newton_absolute_tolerance=1e-2))
+    cars = []
+    for k, s in enumerate((150.0, 150.0 - LENGTH_M), start=1):
+        p, frame = track_pose(route, s, height_m=1.0)
+        body = model.add_rigid_body(f"v{k}_body", mass_kg=1e5, inertia_kgm2=(1e5, 1.5e6, 1.5e6),
+                                    position_m=p, rotation=frame, gravity=False)
+        for j, s_c in enumerate((s + HALF_BOGIE_M, s - HALF_BOGIE_M)):
+            pc, fr = track_pose(route, s_c, height_m=1.0)
+            add_spring_damper(model, (None, body), name=f"ground{k}{j}", point_m=pc, frame=fr,
+                              stiffness=(1e4, 1e9, 1e9, 1e9, 0, 0),
+                              damping=(1e4, 1e6, 1e6, 0, 0, 0))
+        cars.append(Car(k, body))
+    c80 = load_vehicle("c80")
+    spec = CouplerSpec(draft_gear_row=connection_params(c80, c80),
+                       front=load_mbs_wagon("c80").coupler, rear=load_mbs_wagon("c80").coupler)
+    coupler = add_coupler(model, cars[0], cars[1], spec=spec, number=1)
+    add_end_coupler(model, cars[0], end="front", number=1, force_n=lambda t: -1e5 * t)
+    add_end_coupler(model, cars[1], end="rear", number=2, force_n=lambda t: -1e5 * t)
+    record = []
+    model.add_pre_step(lambda t: record.append((coupler.axial_force_n(model),
+                                                coupler._state.gap_m)))
+    model.solve(4.0)
+    force, gap = np.array(record).T
+    loaded = gap[1:] < -0.006  # beyond the 10 mm slack's half: the gear deflects
+    jumps = np.abs(np.diff(force))[loaded]
+    assert loaded.sum() > 4000  # most of the 8000 steps
+    assert (jumps > 5e3).sum() <= 20
+    assert np.sqrt(np.mean(jumps ** 2)) < 1.5e3
+    # and the force is what the push says: the cars' inertia takes a share of the end
+    # forces' 400 kN while the gear is still closing; measured 400.2 kN at 4 s
+    assert -force[-1] == pytest.approx(4e5, rel=0.02)
 
 
 def test_bad_coupler_input_is_refused():
