@@ -88,10 +88,6 @@ PUBLISHED = {  # Liu, Wang, Zhai et al. 2016, section 6.3: (tested, simulated)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "known regression: it passed on the 3-D runner's branch alone; on main, with the 3-D "
-    "couplers and brake shoes merged in, the 3-D solve of three C70 on R 500 m diverges at "
-    "t = 4.57 s (v1_ws1 17.5 mm off centre); not yet diagnosed"))
 def test_c70_curving_r500_against_the_published_band(tmp_path):
     """The leading wheelset of the first C70 in scenarios/c70_curving_r500.toml: maxima of
     the outer and inner wheels' Y, Q and Y/Q, printed against the published band.
@@ -105,7 +101,12 @@ def test_c70_curving_r500_against_the_published_band(tmp_path):
     CHN60 at 1:40 here; FRA class 5 is a stand-in), and its filtering of the maxima is not
     stated. What holds whatever the profiles, and is asserted: outer Y and Y/Q above the inner
     ones, both wheel loads within 20 % .. 50 % of the static 115 kN, and the sign of Y (the
-    outer rail pushes the wheelset towards the curve's centre)."""
+    outer rail pushes the wheelset towards the curve's centre).
+
+    With the 3-D couplers this run stopped at t = 4.57 s until the coupler tail friction was
+    regularised (eq. 4 evaluated in every Newton iteration chattered between its stick and
+    slip forces; tests/unit/mbs/test_coupler.py); measured after that fix (2026-12-21): outer
+    Y 112.5 kN, Q 156.8 kN, Y/Q 0.83; inner 46.5 kN, 137.1 kN, 0.34."""
     from trainsim3d.scenario import load_scenario
     from trainsim3d.run3d import run_3d
 
