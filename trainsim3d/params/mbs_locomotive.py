@@ -44,8 +44,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from trainsim3d.errors import InputError, closest_name
-from trainsim3d.params.mbs import (OPTIONAL_SECTIONS as WAGON_OPTIONAL, CouplerEnd, RigidPart,
-                                   Wheelset, _coupler_end, _inertia)
+from trainsim3d.params.mbs import (OPTIONAL_SECTIONS as WAGON_OPTIONAL, BogieLayout, CarBody,
+                                   CouplerEnd, RigidPart, Wheelset, _coupler_end, _inertia)
 from trainsim3d.params.schema import Field, check_table
 
 _M = dict(dimension="mass", unit="kg")
@@ -90,14 +90,6 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
 OPTIONAL_SECTIONS: dict[str, tuple[Field, ...]] = {"coupler": WAGON_OPTIONAL["coupler"]}
 TOP = (Field("kind", "str", choices=("locomotive",)),
        Field("representative", "any", required=False, default=[]))
-
-
-@dataclass(frozen=True)
-class LocoBody(RigidPart):
-    """One unit's car body and its outer draft key (couplers attach there)."""
-
-    draft_key_x_m: float
-    draft_key_height_m: float
 
 
 @dataclass(frozen=True)
@@ -150,12 +142,6 @@ class Units:
 
 
 @dataclass(frozen=True)
-class BogieLayout:
-    centre_distance_m: float
-    wheelbase_m: float
-
-
-@dataclass(frozen=True)
 class MbsLocomotive:
     """A locomotive's 3-D data (one vehicle file's ``[mbs]`` section), SI units, per unit."""
 
@@ -163,7 +149,7 @@ class MbsLocomotive:
     source: str
     length_m: float
     units: Units
-    body: LocoBody
+    body: CarBody  # one unit's car body and its outer draft key (couplers attach there)
     bogie: BogieLayout
     bogie_frame: RigidPart
     wheelset: Wheelset
@@ -240,7 +226,7 @@ def locomotive_from_table(raw_file: dict, *, where: str) -> MbsLocomotive:
     meta = raw_file.get("meta", {})
     loco = MbsLocomotive(
         name=str(meta.get("name", "")), source=str(meta.get("source", "")),
-        length_m=float(veh["length_m"]), units=Units(**v["units"]), body=LocoBody(**v["body"]),
+        length_m=float(veh["length_m"]), units=Units(**v["units"]), body=CarBody(**v["body"]),
         bogie=BogieLayout(**v["bogie"]), bogie_frame=RigidPart(**v["bogie_frame"]),
         wheelset=Wheelset(**v["wheelset"]), primary=SixAxis(**v["primary"]),
         secondary=Secondary(**v["secondary"]), traction_rod=TractionRod(**v["traction_rod"]),
