@@ -39,7 +39,7 @@ name = "tiny 3-D batch"
 scenario = "{scenario}"
 criteria = ["GB/T5599-2019", "EN14363"]
 [vary]
-"consist.1.vehicle" = ["c80", "hxd2"]
+"consist.1.vehicle" = ["c80", "ss4"]
 """)
     return batch
 
@@ -51,9 +51,9 @@ def test_tiny_3d_batch_stores_metrics_histories_and_index(tmp_path):
     outcome = run_batch(spec, out, backend="serial", progress=False)
     assert outcome.total == 2 and outcome.done == 1
     rows = {r["consist.1.vehicle"]: r for r in store.read_index(out)}
-    # the locomotive is refused by the 3-D model: failed with its reason, the other run done
-    assert rows["hxd2"]["status"] == "failed"
-    assert "locomotives are not built in 3-D yet" in rows["hxd2"]["error"]
+    # the SS4 has no 3-D data ([mbs]): failed with its reason, the other run done
+    assert rows["ss4"]["status"] == "failed"
+    assert "ss4.toml" in rows["ss4"]["error"] and "no [mbs] section" in rows["ss4"]["error"]
     row = rows["c80"]
     assert row["status"] == "done"
     folder = store.runs_dir(out) / row["run_id"]
