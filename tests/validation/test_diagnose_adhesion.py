@@ -93,6 +93,9 @@ def check_case(tmp_path: Path, name: str):
     return d
 
 
+@pytest.mark.slow  # a whole diagnosis of a 206-vehicle run (50-90 s on 2 cores): in the slow
+# suite with the other cases; the default suite keeps the locator, the ambiguous run and the
+# synthetic adhesion case of test_diagnose_synthetic.py
 def test_adhesion_zone_on_a_climb_is_named_with_its_coefficient_and_edges(tmp_path):
     d = check_case(tmp_path, "climb-0.20")
     # the fault, second, is reported with the margin by which it is behind
