@@ -36,7 +36,8 @@ output_interval_s = 0.01
     return path
 
 
-def test_run_3d_writes_its_files_and_wheel_loads_sum_to_the_weight(tmp_path, capsys):
+def test_run_3d_writes_its_files_and_wheel_loads_sum_to_the_weight(tmp_path, capsys,
+                                                                  chromium_screenshot):
     out = tmp_path / "out"
     assert main(["run", str(_scenario(tmp_path)), "-o", str(out), "--no-progress"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
@@ -69,6 +70,9 @@ def test_run_3d_writes_its_files_and_wheel_loads_sum_to_the_weight(tmp_path, cap
     # (measured: the sum drifts by 0.15 kN over the run), i.e. inertia forces far below 1 kN.
     assert np.all(np.abs(q_total - weight_kn) < 1e-3 * weight_kn)
     assert "largest Y/Q" in capsys.readouterr().out
+    # the run's report renders with its pictures (scene and plots): hundreds of colours
+    image, colours = chromium_screenshot(out / "report.html", "run_3d_report")
+    assert colours > 200, colours
 
 
 @pytest.mark.parametrize("consist,driving,message", [

@@ -2,26 +2,10 @@
 
 from __future__ import annotations
 
-import shutil
-import subprocess
-
-import numpy as np
-import pytest
-
 from trainsim3d.batch import load_batch
 from trainsim3d.cli import main
 
 from .helpers import ROOT
-
-ARTIFACTS = ROOT / "tests" / "artifacts"
-
-
-def _chromium() -> str | None:
-    for name in ("chromium", "chromium-browser", "google-chrome", "headless_shell"):
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
 
 
 def test_every_shipped_batch_file_expands_and_every_run_loads():
@@ -44,7 +28,7 @@ def test_every_shipped_batch_file_expands_and_every_run_loads():
     assert fidelities == {"1d", "3d", "mixed"}
 
 
-def test_smoke_batch_report_renders_in_headless_chromium(tmp_path):
+def test_smoke_batch_report_renders_in_headless_chromium(tmp_path, chromium_screenshot):
     out = tmp_path / "smoke"
     assert main(["batch", str(ROOT / "scenarios" / "batch_smoke.toml"), "-o", str(out),
                  "--backend", "serial", "--no-progress"]) == 0
@@ -56,22 +40,7 @@ def test_smoke_batch_report_renders_in_headless_chromium(tmp_path):
     pngs = sorted((out / "plots").glob("*.png"))
     # 6 scalar metrics x 2 varied parameters
     assert len(pngs) == 12 and all(f'src="plots/{p.name}"' in page for p in pngs)
-    chromium = _chromium()
-    if chromium is None:
-        pytest.skip("no chromium binary (apt-get install chromium) to render the report")
-    ARTIFACTS.mkdir(exist_ok=True)
-    shot = ARTIFACTS / "batch_smoke_report.png"
-    shot.unlink(missing_ok=True)
-    subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu",
-                    "--hide-scrollbars", "--window-size=1300,1600", f"--screenshot={shot}",
-                    (out / "report.html").as_uri()], capture_output=True, timeout=120,
-                   cwd=tmp_path)
-    print(f"batch report screenshot: {shot}")
-    assert shot.is_file()
-    import matplotlib.image
-
-    image = matplotlib.image.imread(shot)
+    image, colours = chromium_screenshot(out / "report.html", "batch_smoke_report")
     # the page drew its images: many distinct colours, not a blank or error page
     assert image.shape[0] >= 1000
-    colours = np.unique((image[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
-    assert len(colours) > 200, len(colours)
+    assert colours > 200, colours

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from types import SimpleNamespace
 
 import numpy as np
@@ -65,3 +66,18 @@ def test_mixed_run_folder(tmp_path):
         assert (out / name).stat().st_size > 0
     table = np.loadtxt(out / "couplers_mixed.csv", delimiter=",", skiprows=1)
     assert table.shape == (21, 40) and np.allclose(table[:, 1:], -60.0)
+
+
+def test_mixed_run_report_renders_in_headless_chromium(tmp_path, chromium_screenshot):
+    h, metrics, one_d, coupling = _inputs()
+    out = write_mixed_run(tmp_path / "run", h, metrics, one_d=one_d, coupling=coupling,
+                          window=None, meshes=None, plots=True)
+    page = (out / "report.html").read_text()
+    images = re.findall(r'<img[^>]+src="([^"]+)"', page)
+    # every picture the page names is in the run folder (a broken link renders as an icon)
+    assert images and all((out / src).is_file() for src in images), images
+    image, colours = chromium_screenshot(out / "report.html", "mixed_run_report")
+    # the page drew its plots: hundreds of distinct colours (anti-aliased lines and text);
+    # a blank page, or one whose images failed to load, has a handful
+    assert image.shape[0] >= 1000
+    assert colours > 200, colours
