@@ -61,6 +61,9 @@ def _ignore(folder, names):
             or n.endswith(".egg-info")]
 
 
+# builds a wheel and installs it into a new virtual environment (70 s on the 2-core machine):
+# in the slow suite, which CI runs after the default one
+@pytest.mark.slow
 def test_wheel_installed_outside_the_checkout_runs_a_scenario_by_names(tmp_path):
     source = tmp_path / "source"
     source.mkdir()

@@ -161,7 +161,15 @@ CAUSES = ("input_offset", "coupler_damping", "running_resistance", "vehicle_mass
           "locomotive_fault", "brake_delay", "adhesion_limit")
 
 
-@pytest.mark.parametrize("cause,seed", [(c, i) for i, c in enumerate(CAUSES)] + [("none", 11)])
+# the default suite diagnoses the two causes that are easiest to confuse and a clean run; the
+# other causes' first seeds join the slow suite with their further seeds (a diagnosis is a
+# 30-60 s job on the 2-core CI machine, and the default suite has a 10-minute budget)
+DEFAULT_SUITE_CAUSES = ("locomotive_fault", "adhesion_limit", "none")
+
+
+@pytest.mark.parametrize("cause,seed", [
+    (c, s) if c in DEFAULT_SUITE_CAUSES else pytest.param(c, s, marks=pytest.mark.slow)
+    for c, s in [(c, i) for i, c in enumerate(CAUSES)] + [("none", 11)]])
 def test_diagnosis_names_the_hidden_effect(tmp_path, cause, seed):
     run_case(tmp_path, cause, seed)
 
@@ -203,8 +211,8 @@ def run_damping_case(tmp_path, scale: float, seed: int):
     # curves instead of track.csv's steps), the chaotic slack train draws another record:
     # the damping fit finds 0.171 (within the factor-2 tolerance) but the diagnosis names
     # "none" (runner-up brake_delay at 20 m/s); recorded as a known regression, not hidden
-    pytest.param(0.3, 31, marks=pytest.mark.xfail(
-        strict=False, reason="known regression after the one-track replay: named 'none'")),
+    pytest.param(0.3, 31, marks=[pytest.mark.slow, pytest.mark.xfail(
+        strict=False, reason="known regression after the one-track replay: named 'none'")]),
     (3.0, 32)])
 def test_diagnosis_finds_reduced_and_added_damping(tmp_path, scale, seed):
     run_damping_case(tmp_path, scale, seed)
@@ -222,6 +230,7 @@ def test_diagnosis_finds_damping_more_seeds(tmp_path, scale, seed):
     run_damping_case(tmp_path, scale, seed)
 
 
+@pytest.mark.slow
 def test_two_effects_name_the_larger_and_a_residual(tmp_path):
     # a control-log offset and a running-resistance error at once
     hidden = [Extension("input_offset", {"offset_km": 0.9}),
