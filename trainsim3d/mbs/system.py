@@ -141,6 +141,7 @@ class MbsModel:
         self.bodies: dict[str, BodyHandle] = {}
         self._node_to_body: dict[int, str] = {}
         self._hooks: list[PreStepHook] = []
+        self._observers: list[tuple[PreStepHook, PreStepHook]] = []
         self._samplers: list[tuple[float, PreStepHook]] = []
         self._last_step_start = -math.inf
         self._steps_done = 0
@@ -327,6 +328,13 @@ class MbsModel:
         """Register ``hook(t_s)``, called once per accepted step, in registration order."""
         self._hooks.append(hook)
 
+    def add_step_observer(self, before: PreStepHook, after: PreStepHook) -> None:
+        """Register an observer of every accepted step: ``before(t_s)`` runs ahead of all
+        samplers and hooks (the forces of the step just finished still set), ``after(t_s)``
+        behind them (the forces of the coming step set). For energy accounts that integrate
+        force times velocity across the per-step updates of explicit elements."""
+        self._observers.append((before, after))
+
     def add_sampler(self, interval_s: float, sampler: PreStepHook) -> None:
         """Register ``sampler(t_s)``, called at t = 0, interval, 2 interval, ... and at the end."""
         if not (interval_s > 0.0 and math.isfinite(interval_s)):
@@ -478,12 +486,16 @@ class MbsModel:
                 return False
         self._in_hooks = True
         try:
+            for before, _ in self._observers:
+                before(t0)
             for interval, sampler in self._samplers:
                 k = round(t0 / interval)
                 if abs(t0 - k * interval) < 0.5 * self.settings.step_s:
                     sampler(t0)
             for hook in self._hooks:
                 hook(t0)
+            for _, after in self._observers:
+                after(t0)
         except SolverError as exc:
             self._failure = str(exc)
             return False
