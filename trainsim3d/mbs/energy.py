@@ -11,12 +11,14 @@ touched or duplicated):
   built without weight, the track masses, have none);
 * **strain energy** of the linear six-axis elements (no user function):
   ``U = 1/2 d.K d + o.d`` per element (diagonal stiffness ``K``, displacement and Tait-Bryan
-  rotation ``d``, offset ``o``, the preload of a spring built unstrained);
+  rotation ``d``, offset ``o``, the preload of a spring built unstrained), and of the linear
+  axial spring-dampers (joins, traction rods), ``U = 1/2 k (L - L0)^2 + f0 (L - L0)``;
 * the **work absorbed** by every force element, integrated per accepted step with the
   trapezoidal rule from its force and relative velocity,
   ``W = int (f . v_rel + m . w_rel) dt`` for a six-axis element (``f``, ``m`` its spring force
   and torque in marker-0 axes, Exudyn's sign: marker 1 receives ``-f``; ``v_rel``, ``w_rel``
-  marker 1 relative to marker 0 in the same axes), and ``W = -int F . v dt`` for a load
+  marker 1 relative to marker 0 in the same axes), ``W = int f dL/dt dt`` for an axial
+  spring-damper (tension ``f``, length ``L``), and ``W = -int F . v dt`` for a load
   (force ``F`` at its point, or torque on its body). Wheel-rail contacts, brake shoes, coupler
   keys, wedges, centre plates, side bearings, springs, dampers and track links are all such
   elements, so their dissipation (creep, shoe friction, draft-gear hysteresis and tail
@@ -108,6 +110,7 @@ class EnergyAccount:
         self.unaccounted: list[str] = []
         self._elements: list[_Element] = []
         self._linear: list[tuple[int, np.ndarray, np.ndarray]] = []
+        self._axial: list[tuple[int, float, float, float]] = []
         self._bodies: list[tuple[int, float, np.ndarray]] = []
         self._weights: list[tuple[int, float, np.ndarray]] = []
         self._started = False
@@ -141,6 +144,11 @@ class EnergyAccount:
                     k = np.diag(np.asarray(obj["stiffness"], dtype=float))
                     if np.any(k != 0.0) or np.any(np.asarray(obj["offset"]) != 0.0):
                         self._linear.append((i, k, np.asarray(obj["offset"], dtype=float)))
+            elif kind == "ConnectorSpringDamper" and not _has_function(
+                    obj.get("springForceUserFunction", 0)):
+                self._elements.append(_Element("axial", i, labels.get(i, category(name))))
+                self._axial.append((i, float(obj["stiffness"]), float(obj["referenceLength"]),
+                                    float(obj["force"])))
             elif kind == "GenericODE2" and not _has_function(obj.get("forceUserFunction", 0)):
                 index = np.concatenate([mbs.GetNodeODE2Index(n) + np.arange(6)
                                         for n in obj["nodeNumbers"]])
@@ -183,6 +191,10 @@ class EnergyAccount:
                 e.power_w = float(np.dot(get(i, _OVT.ForceLocal), get(i, _OVT.VelocityLocal))
                                   + np.dot(get(i, _OVT.TorqueLocal),
                                            get(i, _OVT.AngularVelocityLocal)))
+            elif e.kind == "axial":
+                # Exudyn's force vector is the tension along the unit vector from marker 0
+                # to marker 1, its velocity the relative velocity of marker 1: f dL/dt
+                e.power_w = float(np.dot(get(e.index, _OVT.Force), get(e.index, _OVT.Velocity)))
             elif e.kind == "generic":
                 if q_t is None:
                     q_t = np.asarray(mbs.systemData.GetODE2Coordinates_t())
@@ -248,6 +260,9 @@ class EnergyAccount:
         for i, k, offset in self._linear:
             d = np.concatenate([get(i, _OVT.DisplacementLocal), get(i, _OVT.Rotation)])
             strain += linear_strain_energy_j(k, offset, d)
+        for i, k, length, preload in self._axial:
+            stretch = float(get(i, _OVT.Distance)) - length
+            strain += 0.5 * k * stretch ** 2 + preload * stretch
         return {"kinetic_j": kinetic + rotation, "rotation_j": rotation,
                 "potential_j": potential, "strain_j": strain}
 

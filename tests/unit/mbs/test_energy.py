@@ -74,3 +74,26 @@ def test_energy_helpers():
     assert linear_strain_energy_j(k, o, np.array([0.5, 9, 9, 9, 9, 1.0])) == \
         pytest.approx(0.25 + 2.0 + 0.5)
     assert math.isfinite(linear_strain_energy_j(k, o, np.zeros(6)))
+
+
+def test_energy_account_books_an_axial_join():
+    """Two 1 t bodies in free space (no gravity) closing at 1 m/s on a damped axial join:
+    the join takes the relative motion's energy 1/4 m dv^2 = 250 J; whatever it holds as
+    strain at the end is its 1/2 k (L - L0)^2."""
+    from trainsim3d.mbs.joins import add_longitudinal_join
+
+    model = MbsModel(settings=SolverSettings(step_s=5e-4, spectral_radius=1.0),
+                     gravity_mps2=0.0)
+    a = model.add_rigid_body("a", mass_kg=1000.0, inertia_kgm2=(1.0, 1.0, 1.0),
+                             position_m=(0.0, 0.0, 0.0), velocity_mps=(-0.5, 0.0, 0.0))
+    b = model.add_rigid_body("b", mass_kg=1000.0, inertia_kgm2=(1.0, 1.0, 1.0),
+                             position_m=(-2.0, 0.0, 0.0), velocity_mps=(0.5, 0.0, 0.0))
+    add_longitudinal_join(model, "join1", front_body=a, front_point_m=(0, 0, 0), rear_body=b,
+                          rear_point_m=(0, 0, 0), stiffness_n_per_m=1e5, damping_ns_per_m=5e3)
+    account = EnergyAccount(model)
+    model.solve(2.0)
+    s = account.close()
+    assert s.unaccounted == ()
+    assert s.kinetic_removed_j == pytest.approx(250.0, rel=1e-3)  # damping ratio 0.35 over 2 s
+    assert s.work_j["other"] == pytest.approx(250.0, rel=1e-3)
+    assert abs(s.residual_j) < 1e-4 * 250.0
