@@ -79,16 +79,10 @@ def _shoe_brakes(scenario, places) -> list:
     out = []
     for place in places:
         spec = scenario.model.vehicles[place - 1]
-        if spec.kind == "locomotive":
-            braking = [e for e in scenario.controls if e.emergency or (e.brake or 0.0) > 0.0]
-            if braking or scenario.raw.get("faults"):
-                what = "air-brake applications" if braking else "[[faults]]"
-                raise InputError(f"{scenario.path} [window]: vehicle {place} ({spec.name}) is a "
-                                 f"locomotive and the run has {what}; 3-D locomotives have no "
-                                 "brake shoes and no fault zones (a window with a locomotive "
-                                 "takes traction and dynamic-brake runs)")
-            out.append(None)
-            continue
+        if spec.kind == "locomotive" and scenario.raw.get("faults"):
+            raise InputError(f"{scenario.path} [window]: vehicle {place} ({spec.name}) is a "
+                             "locomotive and the run has [[faults]]; 3-D locomotives have no "
+                             "fault zones")
         b = spec.brake
         if b.law != "blocks":
             raise InputError(f"{scenario.path} [[consist]]: vehicle {place} ({spec.name}) has "

@@ -52,10 +52,10 @@ def _path(tmp_path, driving=""):
 
 
 @pytest.mark.parametrize("driving,message", [
-    ("[[driving]]\nat_s = 1.0\nbrake_pipe_reduction_kpa = 50.0", "air-brake applications"),
     ("[[faults]]\nvehicle = 1\nfrom_s = 1.0\nto_s = 2.0", "[[faults]]"),
 ])
-def test_locomotive_window_refuses_air_brakes_and_faults(tmp_path, driving, message):
+def test_locomotive_window_refuses_faults(tmp_path, driving, message):
+    """(Air-brake applications are taken: the 3-D locomotive has brake shoes.)"""
     from trainsim3d.run_mixed import run_mixed_scenario
 
     scenario = load_scenario(_path(tmp_path, driving))

@@ -25,25 +25,13 @@ from trainsim3d.longitudinal.profile import level_straight_profile
 from trainsim3d.longitudinal.solver import solve
 from trainsim3d.mbs import ConsistVehicle, build_consist
 from trainsim3d.mbs.brake_shoe import BrakeSignal, ShoeBrake
+from trainsim3d.mbs.energy import consist_energy_account
 from trainsim3d.params.mbs import load_mbs_wagon
 from trainsim3d.params.track3d import track3d_from_table
 from trainsim3d.params.vehicles import load_vehicle
 from trainsim3d.track import load_route
 
 DURATION_S = 3.0
-
-
-def _kinetic_energy_j(consist, wagon) -> float:
-    """Translation of every body plus the wheelsets' spin (about their axles)."""
-    model = consist.model
-    total = 0.0
-    for body in model.bodies.values():
-        v = model.velocity(body)
-        total += 0.5 * body.mass_kg * float(v @ v)
-    for ws in consist.wagons[0].wheelsets:
-        spin = float(model.angular_velocity(ws.body) @ model.rotation(ws.body)[:, 1])
-        total += 0.5 * wagon.wheelset.spin_inertia_kgm2 * spin ** 2
-    return total
 
 
 def _signal(brake) -> BrakeSignal:
@@ -65,16 +53,9 @@ def test_braking_speed_drop_and_work_balance_against_1d():
     consist = build_consist([ConsistVehicle(name="c80", wagon=wagon, length_m=spec.length_m)],
                             route, settings=settings, start_s_m=2000.0, speed_mps=60.0 / 3.6,
                             brakes=[(shoe, _signal(b))])
-    energy = {}
-    step = settings.step_s
-
-    def at_run_start(t_s):
-        if abs(t_s - settings.settle_s) < 0.5 * step:
-            energy["start"] = _kinetic_energy_j(consist, wagon)
-
-    consist.model.add_pre_step(at_run_start)
+    account = consist_energy_account(consist)  # from the run's t = 0
     h = consist.run(DURATION_S, output_interval_s=0.05)
-    energy["end"] = _kinetic_energy_j(consist, wagon)
+    balance = account.close()
     v3 = h["v1_speed_kmh"] / 3.6
     # 1-D: the same wagon without running resistance, from the 3-D speed at t = 0
     free = dataclasses.replace(spec, resistance_a_n=0.0, resistance_b_ns_per_m=0.0,
@@ -97,24 +78,143 @@ def test_braking_speed_drop_and_work_balance_against_1d():
     assert drop_3d == pytest.approx(drop_1d, rel=2e-2)
     # speed within 1 % throughout
     assert np.allclose(v3, v1[0] - (v1[0] - v1) * scale, rtol=1e-2)
-    # work balance: the kinetic energy removed (every body's translation and the wheelsets'
-    # spin, from the model's state at the run's start and end) = the shoes' work plus the
-    # creep losses (from the contact outputs: -(F_x xi_x + F_y xi_y) V per wheel), within 1 %
-    # of the energy removed. Not counted: the bodies' other rotations (pitch and yaw rates
-    # below 1e-3 rad/s: under 1 J) and the suspension's strain energy and friction as the
-    # body shifts on its springs when the brake comes on
-    removed = energy["start"] - energy["end"]
+    # work balance (trainsim3d.mbs.energy): the kinetic energy removed (every body's
+    # translation and rotation, from the model's state at the run's start and end) against
+    # the work absorbed by every element (shoes, contacts' creep, wedges, centre plates, side
+    # bearings, springs: force x relative velocity per step) and the potential energy gained.
+    # Measured: residual 0.05 % of the 53 kJ removed over 1 s (0.014 % over 3 s: TODO
+    # below); what stays is the integrator's own damping (generalized-alpha, spectral radius
+    # 0.8) and the trapezoid's error. 1 % is the issue's bound
+    assert balance.unaccounted == ()
+    assert balance.kinetic_removed_j > 0.0
+    assert abs(balance.closure) < 1e-2
+    # the shoes' own count of their work (their laws, per step) agrees with the account's
+    # reading of the same elements (Exudyn's outputs) within 0.5 % (measured 0.09 %: the own
+    # count stops one step short)
+    shoes = sum(s.work_j for s in consist.brake_shoes)
+    assert shoes == pytest.approx(balance.work_j["brake shoes"], rel=5e-3)
+    # and the old, hand-made balance (shoes plus the creep losses from the contact outputs,
+    # -(F_x xi_x + F_y xi_y) V per wheel) still closes within 1.5 %: measured 0.990
     keys = [k[:-len("_creep_x")] for k in h if k.endswith("_creep_x")]
     power = v3 * sum(-(h[f"{k}_creep_fx_kN"] * h[f"{k}_creep_x"]
                        + h[f"{k}_creep_fy_kN"] * h[f"{k}_creep_y"]) * 1e3 for k in keys)
     creep = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(h["time_s"])))
-    work = sum(s.work_j for s in consist.brake_shoes) + creep
-    assert work > 0.0
-    # the shoes' work counts from the model's t = 0 (the settle): nothing before the brake
-    # command arrives at the run's t = 0. Measured: (shoe work + creep) / removed = 0.990
-    # (creep losses 87 J; the unbraked wagon loses 719 J over the same 3 s). The 0.8 % left is
-    # not instrumented: the suspension's regularised friction elements (wedges, centre plates,
-    # side bearings) creep and dissipate under the sustained braking load. 1.5 % leaves room
-    # for that; the rig test (tests/unit/mbs/test_brake_shoe.py) closes the shoes' own balance
-    # within 1 %
-    assert work == pytest.approx(removed, rel=1.5e-2)
+    assert shoes + creep == pytest.approx(balance.kinetic_removed_j, rel=1.5e-2)
+
+
+def _one_d(spec, *, extra_mass_kg: float, v0_mps: float, duration_s: float,
+           emergency: bool = False):
+    """The 1-D vehicle alone, without running resistance, given the 3-D wheelsets' (and
+    rotors') spin as mass ``sum I / r^2`` (its block force does not depend on the mass on
+    level track): speeds and positions every 0.05 s."""
+    free = dataclasses.replace(spec, mass_kg=spec.mass_kg + extra_mass_kg, resistance_a_n=0.0,
+                               resistance_b_ns_per_m=0.0, resistance_c_ns2_per_m2=0.0,
+                               curve_resistance_k_n_m=0.0)
+    model = TrainModel(vehicles=(free,), connections=np.zeros((0, cp.N_PARAMS)),
+                       profile=level_straight_profile())
+    res = solve(model, [ControlEvent(time_s=0.0, brake=1.0, emergency=emergency)],
+                duration_s=duration_s, start_position_m=0.0, start_speed_mps=v0_mps,
+                output_interval_s=0.05)
+    x = np.asarray(res.position_m)[:, 0]
+    return np.asarray(res.speed_mps)[:, 0], x - x[0]
+
+
+@pytest.mark.slow
+def test_braking_to_standstill_stopping_distance_against_1d():
+    """Emergency application from 20 km/h to standstill (13.6 s) and 1.4 s at rest; about
+    20 s of CPU. The emergency signal of the 1-D engine: the C80's emergency fill time (8 s)
+    and cylinder level (1.17)."""
+    spec = load_vehicle("c80")
+    wagon = load_mbs_wagon("c80")
+    settings = track3d_from_table({"settle_s": 1.0, "output_interval_s": 0.05,
+                                   "speed_control": False}, where="test [track3d]")
+    b = spec.brake
+    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
+                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
+    signal = BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / b.emergency_fill_time_s,
+                         release_rate_per_s=1.0 / b.release_time_s,
+                         filling_curve=b.filling_curve, level=b.emergency_level)
+    consist = build_consist([ConsistVehicle(name="c80", wagon=wagon, length_m=spec.length_m)],
+                            load_route("level_tangent_10km"), settings=settings,
+                            start_s_m=2000.0, speed_mps=20.0 / 3.6, brakes=[(shoe, signal)])
+    h = consist.run(15.0, output_interval_s=0.05)
+    v3 = h["v1_speed_kmh"] / 3.6
+    x3 = h["distance_m"] - h["distance_m"][0]
+    spin = sum(wagon.wheelset.spin_inertia_kgm2 / ws.radius_m ** 2
+               for ws in consist.wagons[0].wheelsets)
+    v1, x1 = _one_d(spec, extra_mass_kg=spin, v0_mps=float(v3[0]), duration_s=15.0,
+                    emergency=True)
+    assert v1[-1] == 0.0 and x1[-1] > 40.0  # the 1-D wagon stopped, after 43.45 m
+    # stopping distance within 2 % (the issue's bound). Measured 43.4635 m against 43.4529 m
+    # (+0.024 %): the two models brake with the same law, the 3-D one also loses the creep
+    # and suspension work (below 1 % of the energy, test above)
+    assert x3[-1] == pytest.approx(x1[-1], rel=2e-2)
+    # speed within 1 % of the start speed throughout (measured at most 0.8 %, 46 mm/s, just
+    # at the stop: the 1-D wagon halts at once; the 3-D body's wheels stop and the body rocks
+    # on its suspension, a few hundredths of a millimetre)
+    assert np.max(np.abs(v3 - v1)) < 1e-2 * v3[0]
+    # at standstill without creeping: measured, the body rocks at about 2 Hz with speeds
+    # decaying from 45 to 16 mm/s over the last second, its position within 0.1 mm of the
+    # rest point (the shoes' and the creep law's regularised friction hold the wheels like
+    # stiff viscous dampers; no drift). Bound: the last second moves less than 1 mm in all
+    rest = h["time_s"] >= 14.0
+    assert np.ptp(x3[rest]) < 1e-3
+    assert np.max(np.abs(v3[rest])) < 0.05
+    assert np.max(np.abs(v3[h["time_s"] >= 14.5])) < 0.03  # and the rocking decays
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["hxd1"])
+def test_locomotive_braking_against_1d(name):
+    """An HXD1 under a full service application from 60 km/h for 3 s: the brake shoes of
+    the 3-D locomotive (its [brake] data: 16 blocks of 25 kN, cast-iron friction on block
+    force and speed, 8 s exponential fill) against the 1-D engine's locomotive. About 20 s of
+    CPU. The spin of wheelsets and rotors (1 272 kg m^2 per axle, as the traction test)
+    is given to the 1-D locomotive as mass: 8 x 1272 / 0.625^2 = 26.05 t."""
+    from trainsim3d.params.mbs_vehicle import load_mbs_vehicle
+
+    spec = load_vehicle(name)
+    loco = load_mbs_vehicle(name)
+    settings = track3d_from_table({"settle_s": 0.5, "output_interval_s": 0.05,
+                                   "speed_control": False}, where="test [track3d]")
+    b = spec.brake
+    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
+                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
+    consist = build_consist([ConsistVehicle(name=name, wagon=loco, length_m=spec.length_m)],
+                            load_route("level_tangent_10km"), settings=settings,
+                            start_s_m=2000.0, speed_mps=60.0 / 3.6, brakes=[(shoe, _signal(b))])
+    account = consist_energy_account(consist)
+    h = consist.run(DURATION_S, output_interval_s=0.05)
+    balance = account.close()
+    v3 = h["v1_speed_kmh"] / 3.6
+    spin = len(consist.wagons[0].wheelsets) * loco.wheelset.spin_inertia_kgm2 \
+        / loco.wheelset.radius_m ** 2
+    v1, _ = _one_d(spec, extra_mass_kg=spin, v0_mps=float(v3[0]), duration_s=DURATION_S)
+    drop_1d, drop_3d = v1[0] - v1[-1], v3[0] - v3[-1]
+    assert drop_1d > 0.25  # the brake works: 0.31 m/s lost in 3 s
+    # measured: 0.31368 m/s in 3-D against 0.31403 (-0.11 %); 2 % as the wagon's test above
+    # (the body's surge on its secondary springs when the brake comes on, the creep losses)
+    assert drop_3d == pytest.approx(drop_1d, rel=2e-2)
+    assert np.allclose(v3, v1, rtol=1e-2)
+    # every wheelset brakes with the 1-D engine's block law: per shoe F = phi(N, V) N with
+    # phi the cast-iron law of forces.brakes on the block force (kN) and the speed (km/h),
+    # and the moment about the axle (F_left + F_right) r (the 2016 model's eq. 12). 0.5 %:
+    # the friction reads the wheel's rim speed, the test the body's, and the share of 2 N0
+    # between a beam's shoes moves with the wheelset's yaw
+    from trainsim3d.forces.brakes import BLOCK_FRICTION_LAWS, block_friction
+
+    law = BLOCK_FRICTION_LAWS[b.block_friction]
+    for w in range(1, 9):
+        p = f"v1_ws{w}"
+        forces = 0.0
+        for side in ("left", "right"):
+            normal = h[f"{p}_{side}_shoe_N_kN"][-1]
+            friction = h[f"{p}_{side}_shoe_F_kN"][-1]
+            phi = float(block_friction(law, normal, 3.6 * v3[-1], b.block_friction_constant))
+            assert normal > 5.0 and friction == pytest.approx(phi * normal, rel=5e-3)
+            forces += friction
+        assert h[f"{p}_brake_moment_kNm"][-1] == pytest.approx(
+            forces * loco.wheelset.radius_m, rel=5e-3)
+    # energy: residual measured 0.012 % of the 1.17 MJ removed; 1 % the issue's bound
+    assert balance.unaccounted == ()
+    assert abs(balance.closure) < 1e-2

@@ -394,3 +394,28 @@ def add_wagon_brake_shoes(model: MbsModel, wagon, *, brake: ShoeBrake, signal: B
                                        inward_sign=inward, brake=brake, data=data,
                                        signal=signal))
     return tuple(out)
+
+
+def add_locomotive_brake_shoes(model: MbsModel, locomotive, *, brake: ShoeBrake,
+                               signal: BrakeSignal) -> tuple[BrakeShoeHandle, ...]:
+    """Brake shoes on every wheelset of a :class:`~trainsim3d.mbs.locomotive.LocomotiveHandle`
+    (one block per wheel, as on a wagon), reacting into the bogie frame, which guides the
+    beam at both ends (``side_frames`` = (frame, frame)); from the locomotive's
+    ``[mbs.brake_shoe]`` data and its ``[brake]`` data (*brake*, the 1-D engine's block force
+    and friction law)."""
+    data = locomotive.data.brake_shoe
+    if data is None:
+        raise InputError(f"locomotive v{locomotive.vehicle} ({locomotive.name}): no "
+                         "[mbs.brake_shoe] table in its vehicle file; 3-D brake shoes need it")
+    n_wheels = 2 * len(locomotive.wheelsets)
+    if brake.blocks != n_wheels:
+        raise InputError(f"locomotive v{locomotive.vehicle} ({locomotive.name}): [brake] "
+                         f"blocks = {brake.blocks}; the 3-D shoes put one block on each of its "
+                         f"{n_wheels} wheels")
+    out = []
+    for bogie in locomotive.bogies:
+        for ws, inward in zip(bogie.wheelsets, (-1.0, 1.0)):
+            out.append(add_brake_shoes(model, ws, side_frames=(bogie.frame, bogie.frame),
+                                       inward_sign=inward, brake=brake, data=data,
+                                       signal=signal))
+    return tuple(out)

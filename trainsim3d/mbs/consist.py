@@ -10,7 +10,7 @@ rails and track masses of :mod:`trainsim3d.mbs.rails`; couples neighbours with t
 couplers of :mod:`trainsim3d.mbs.coupler` when the connections' draft-gear rows are given
 (``couplers=``, the rows the 1-D engine uses), else with the plain longitudinal
 spring-dampers of :mod:`trainsim3d.mbs.joins`; puts brake shoes
-(:mod:`trainsim3d.mbs.brake_shoe`) on the wagons given ``brakes=``; and
+(:mod:`trainsim3d.mbs.brake_shoe`) on the wagons and locomotives given ``brakes=``; and
 holds the start speed with the PI controller of :mod:`trainsim3d.mbs.speed_control` acting at
 the end draft keys.
 
@@ -57,7 +57,7 @@ import numpy as np
 from trainsim3d.contact import ContactGeometry, WheelsetTrack
 from trainsim3d.errors import InputError, SolverError
 from trainsim3d.mbs.brake_shoe import (BrakeShoeHandle, BrakeSignal, ShoeBrake,
-                                       add_wagon_brake_shoes)
+                                       add_locomotive_brake_shoes, add_wagon_brake_shoes)
 from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
 from trainsim3d.mbs.coupler import CouplerHandle, CouplerSpec, add_coupler
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
@@ -527,13 +527,10 @@ def _add_brakes(model: MbsModel, wagons, brakes, settle_s: float) -> tuple:
     for wagon, entry in zip(wagons, brakes):
         if entry is None:
             continue
-        if isinstance(wagon, LocomotiveHandle):
-            raise InputError(f"3-D consist: vehicle v{wagon.vehicle} ({wagon.name}) is a "
-                             "locomotive; brake shoes on 3-D locomotives are not built (pass "
-                             "None for it)")
         brake, signal = entry
-        out.extend(add_wagon_brake_shoes(model, wagon, brake=brake,
-                                         signal=signal.delayed(settle_s)))
+        add = (add_locomotive_brake_shoes if isinstance(wagon, LocomotiveHandle)
+               else add_wagon_brake_shoes)
+        out.extend(add(model, wagon, brake=brake, signal=signal.delayed(settle_s)))
     return tuple(out)
 
 

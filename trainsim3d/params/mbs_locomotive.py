@@ -24,6 +24,9 @@ forward from the unit's body centre)::
                         height_m, length_m (the body end lies towards the unit's centre)
     [mbs.coupler]       (optional) the 3-D coupler data, as a wagon's
                         (:class:`trainsim3d.params.mbs.CouplerEnd`)
+    [mbs.brake_shoe]    (optional) the 3-D brake shoes' data, as a wagon's
+                        (:class:`trainsim3d.params.mbs.BrakeShoeData`); the block force and
+                        friction come from ``[brake]``
 
 Checks beyond the ranges: the parts of all units add up to the 1-D ``[vehicle] mass_kg`` within
 0.5 %, the bogie centres equal ``[vehicle] wheelbase_m``, the units fit in the length over
@@ -45,7 +48,8 @@ from dataclasses import dataclass
 
 from trainsim3d.errors import InputError, closest_name
 from trainsim3d.params.mbs import (OPTIONAL_SECTIONS as WAGON_OPTIONAL, BogieLayout, CarBody,
-                                   CouplerEnd, RigidPart, Wheelset, _coupler_end, _inertia)
+                                   BrakeShoeData, CouplerEnd, RigidPart, Wheelset, _coupler_end,
+                                   _inertia)
 from trainsim3d.params.schema import Field, check_table
 
 _M = dict(dimension="mass", unit="kg")
@@ -87,7 +91,8 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
                      Field("height_m", min=0.1, max=2.0, **_L),
                      Field("length_m", min=0.2, max=4.0, **_L)),
 }
-OPTIONAL_SECTIONS: dict[str, tuple[Field, ...]] = {"coupler": WAGON_OPTIONAL["coupler"]}
+OPTIONAL_SECTIONS: dict[str, tuple[Field, ...]] = {"coupler": WAGON_OPTIONAL["coupler"],
+                                                   "brake_shoe": WAGON_OPTIONAL["brake_shoe"]}
 TOP = (Field("kind", "str", choices=("locomotive",)),
        Field("representative", "any", required=False, default=[]))
 
@@ -158,6 +163,7 @@ class MbsLocomotive:
     traction_rod: TractionRod
     representative: tuple[str, ...]
     coupler: CouplerEnd | None = None
+    brake_shoe: BrakeShoeData | None = None
 
     @property
     def unit_length_m(self) -> float:
@@ -230,7 +236,8 @@ def locomotive_from_table(raw_file: dict, *, where: str) -> MbsLocomotive:
         bogie=BogieLayout(**v["bogie"]), bogie_frame=RigidPart(**v["bogie_frame"]),
         wheelset=Wheelset(**v["wheelset"]), primary=SixAxis(**v["primary"]),
         secondary=Secondary(**v["secondary"]), traction_rod=TractionRod(**v["traction_rod"]),
-        representative=tuple(rep), coupler=_coupler_end(v.get("coupler")))
+        representative=tuple(rep), coupler=_coupler_end(v.get("coupler")),
+        brake_shoe=BrakeShoeData(**v["brake_shoe"]) if "brake_shoe" in v else None)
     _check_consistency(loco, veh, where)
     return loco
 

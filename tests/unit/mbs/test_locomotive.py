@@ -10,11 +10,14 @@ forces, which nothing preloads, add up to the weight.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from trainsim3d.errors import InputError
 from trainsim3d.mbs import ConsistVehicle, build_consist
+from trainsim3d.mbs.brake_shoe import BrakeSignal, ShoeBrake
 from trainsim3d.mbs.locomotive import NotchSchedule
 from trainsim3d.params.mbs_vehicle import load_mbs_vehicle
 from trainsim3d.params.track3d import track3d_from_table
@@ -98,9 +101,21 @@ def test_locomotive_couples_to_a_wagon_at_its_rear_unit():
     assert coupler.bar_length_m == pytest.approx(1.6, abs=1e-3)
     loco = consist.wagons[0]
     assert coupler.front.body == loco.units[-1].body
-    with pytest.raises(InputError, match="v1 .* is a locomotive; brake shoes on 3-D locomotives"):
+    # the locomotive takes brake shoes from its [brake] data: one block per wheel (16)
+    b = spec.brake
+    signal = BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / b.fill_time_s,
+                         release_rate_per_s=1.0 / b.release_time_s)
+    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
+                     friction_law=b.block_friction)
+    braked = build_consist(vehicles, route, settings=settings, start_s_m=2000.0,
+                           speed_mps=10.0, brakes=[(shoe, signal), None])
+    assert len(braked.brake_shoes) == 8
+    assert {s.side_frames for s in braked.brake_shoes} == {
+        (bogie.frame, bogie.frame) for bogie in braked.wagons[0].bogies}
+    with pytest.raises(InputError, match="v1 .* blocks = 8; the 3-D shoes put one block on "
+                                         "each of its 16 wheels"):
         build_consist(vehicles, route, settings=settings, start_s_m=2000.0, speed_mps=10.0,
-                      brakes=[(object(), object()), None])
+                      brakes=[(dataclasses.replace(shoe, blocks=8), signal), None])
     with pytest.raises(InputError, match="v2 .* is not a locomotive"):
         build_consist(vehicles, route, settings=settings, start_s_m=2000.0, speed_mps=10.0,
                       traction=[None, (spec.traction, NotchSchedule([], notches=12))])
