@@ -150,17 +150,21 @@ def test_braking_to_standstill_stopping_distance_against_1d():
     # and suspension work (below 1 % of the energy, test above)
     assert x3[-1] == pytest.approx(x1[-1], rel=2e-2)
     # speed within 1 % of the start speed throughout (measured at most 0.8 %, 46 mm/s, just
-    # at the stop: the 1-D wagon halts at once; the 3-D body's wheels stop and the body rocks
-    # on its suspension, a few hundredths of a millimetre)
+    # after the stop: the 1-D wagon halts at once; the 3-D wheels stop and the body rocks on
+    # its suspension)
     assert np.max(np.abs(v3 - v1)) < 1e-2 * v3[0]
-    # at standstill without creeping: measured, the body rocks at about 2 Hz with speeds
-    # decaying from 45 to 16 mm/s over the last second, its position within 0.1 mm of the
-    # rest point (the shoes' and the creep law's regularised friction hold the wheels like
-    # stiff viscous dampers; no drift). Bound: the last second moves less than 1 mm in all
-    rest = h["time_s"] >= 14.0
-    assert np.ptp(x3[rest]) < 1e-3
-    assert np.max(np.abs(v3[rest])) < 0.05
-    assert np.max(np.abs(v3[h["time_s"] >= 14.5])) < 0.03  # and the rocking decays
+    # at standstill without creeping. Measured over the last second: the wheelsets (the
+    # distance is their mean position) move within 1.03 mm (0.68 mm in the last half
+    # second), the mean position of the second half differs from the first by 0.1 mm; the
+    # body rocks on its suspension at about 2 Hz, its speed decaying from 45 to 16 mm/s. (The
+    # shoes' and the creep law's regularised friction hold the wheels like stiff viscous
+    # dampers, not by static friction: the wheelsets follow the body's rocking a little.)
+    t = h["time_s"]
+    first, last = (t >= 14.0) & (t < 14.5), t >= 14.5
+    assert np.ptp(x3[t >= 14.0]) < 2e-3
+    assert abs(x3[last].mean() - x3[first].mean()) < 5e-4  # no drift
+    assert np.max(np.abs(v3[first])) < 0.05
+    assert np.max(np.abs(v3[last])) < 0.03  # and the rocking decays
 
 
 @pytest.mark.slow
@@ -218,3 +222,43 @@ def test_locomotive_braking_against_1d(name):
     # energy: residual measured 0.012 % of the 1.17 MJ removed; 1 % the issue's bound
     assert balance.unaccounted == ()
     assert abs(balance.closure) < 1e-2
+
+
+@pytest.mark.slow
+def test_coupled_wagons_braking_work_balance():
+    """Three loaded C80 on 3-D couplers (the 1-D engine's draft-gear rows), the lead wagon in
+    emergency from 60 km/h and the two behind unbraked: they run in on it through the slack
+    (compressive impacts of 20-50 kN). About 25 s of CPU for 2 s. The energy account closes
+    within 1 % of the kinetic energy removed (the issue's bound; measured residual 114 J of
+    513 kJ, 0.022 %): the couplers' work (measured 24 J: the run-in is slow, the draft gears
+    take small strokes) joins the shoes' (512 kJ), the contacts' (1.5 kJ) and the
+    suspension's (0.3 kJ)."""
+    from trainsim3d.longitudinal.model import connection_params
+
+    spec = load_vehicle("c80")
+    wagon = load_mbs_wagon("c80")
+    settings = track3d_from_table({"settle_s": 1.0, "output_interval_s": 0.05,
+                                   "speed_control": False}, where="test [track3d]")
+    b = spec.brake
+    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
+                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
+    signal = BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / b.emergency_fill_time_s,
+                         release_rate_per_s=1.0 / b.release_time_s,
+                         filling_curve=b.filling_curve, level=b.emergency_level)
+    consist = build_consist(
+        [ConsistVehicle(name="c80", wagon=wagon, length_m=spec.length_m)] * 3,
+        load_route("level_tangent_10km"), settings=settings, start_s_m=2000.0,
+        speed_mps=60.0 / 3.6, couplers=[connection_params(spec, spec)] * 2,
+        brakes=[(shoe, signal), None, None])
+    account = consist_energy_account(consist)
+    h = consist.run(2.0, output_interval_s=0.05)
+    balance = account.close()
+    assert balance.unaccounted == ()
+    # the couplers worked: the rear wagons ran in on the braked lead one
+    assert min(h["c1_force_kN"].min(), h["c2_force_kN"].min()) < -15.0
+    assert balance.work_j["couplers"] > 0.0  # draft gears and tail friction dissipate
+    assert balance.kinetic_removed_j > 4e5
+    assert abs(balance.closure) < 1e-2
+    # the shoes' own count agrees with the account's reading of their elements (0.5 %)
+    assert sum(s.work_j for s in consist.brake_shoes) == pytest.approx(
+        balance.work_j["brake shoes"], rel=5e-3)

@@ -139,7 +139,12 @@ class EnergyAccount:
                 tensor = np.array([[j[0], j[5], j[4]], [j[5], j[1], j[3]], [j[4], j[3], j[2]]])
                 self._bodies.append((i, float(obj["mass"]), tensor))
             elif kind == "ConnectorRigidBodySpringDamper":
-                self._elements.append(_Element("connector", i, labels.get(i, category(name))))
+                # on a ground marker (the rails' anchors, re-placed by a hook each step) the
+                # element's axes move between the two phases of a step: read afresh
+                m0 = mbs.GetMarker(obj["markerNumbers"][0])
+                moving = mbs.GetObject(int(m0.get("bodyNumber", 0)))["objectType"] == "Ground"
+                self._elements.append(_Element("connector", i, labels.get(i, category(name)),
+                                               data={"moving_axes": moving}))
                 if not _has_function(obj.get("springForceTorqueUserFunction", 0)):
                     k = np.diag(np.asarray(obj["stiffness"], dtype=float))
                     if np.any(k != 0.0) or np.any(np.asarray(obj["offset"]) != 0.0):
@@ -179,36 +184,46 @@ class EnergyAccount:
                       "body_fixed": bool(load.get("bodyFixed", False))}))
 
     # --- per step -------------------------------------------------------------------------
-    def _powers(self) -> None:
-        """Each element's absorbed power at the current state and forces."""
+    def _powers(self, *, kinematics: bool = True) -> None:
+        """Each element's absorbed power at the current state and forces. ``kinematics=False``
+        reuses the relative velocities read last (the state has not moved since: the hooks
+        between the two phases of a step change forces only)."""
         mbs = self.model.mbs
         get = mbs.GetObjectOutput
         body_out = mbs.GetObjectOutputBody
         q_t = None
         for e in self._elements:
+            i, k = e.index, e.data
             if e.kind == "connector":
-                i = e.index
-                e.power_w = float(np.dot(get(i, _OVT.ForceLocal), get(i, _OVT.VelocityLocal))
-                                  + np.dot(get(i, _OVT.TorqueLocal),
-                                           get(i, _OVT.AngularVelocityLocal)))
+                if kinematics or k["moving_axes"]:
+                    k["v"] = get(i, _OVT.VelocityLocal)
+                    k["w"] = get(i, _OVT.AngularVelocityLocal)
+                e.power_w = float(np.dot(get(i, _OVT.ForceLocal), k["v"])
+                                  + np.dot(get(i, _OVT.TorqueLocal), k["w"]))
             elif e.kind == "axial":
                 # Exudyn's force vector is the tension along the unit vector from marker 0
                 # to marker 1, its velocity the relative velocity of marker 1: f dL/dt
-                e.power_w = float(np.dot(get(e.index, _OVT.Force), get(e.index, _OVT.Velocity)))
+                if kinematics:
+                    k["v"] = get(i, _OVT.Velocity)
+                e.power_w = float(np.dot(get(i, _OVT.Force), k["v"]))
             elif e.kind == "generic":
-                if q_t is None:
-                    q_t = np.asarray(mbs.systemData.GetODE2Coordinates_t())
-                force = np.asarray(mbs.GetObjectParameter(e.index, "forceVector"), dtype=float)
-                e.power_w = -float(np.dot(force, q_t[e.data["index"]]))
+                if kinematics:
+                    if q_t is None:
+                        q_t = np.asarray(mbs.systemData.GetODE2Coordinates_t())
+                    k["v"] = q_t[k["index"]]
+                force = np.asarray(mbs.GetObjectParameter(i, "forceVector"), dtype=float)
+                e.power_w = -float(np.dot(force, k["v"]))
             else:
-                value = np.asarray(mbs.GetLoadValues(e.index), dtype=float)
-                b = e.data["body"]
-                if e.kind == "force":
-                    v = body_out(b, _OVT.Velocity, localPosition=e.data["local"])
-                else:
-                    v = body_out(b, _OVT.AngularVelocityLocal if e.data["body_fixed"]
-                                 else _OVT.AngularVelocity, localPosition=[0.0, 0.0, 0.0])
-                e.power_w = -float(np.dot(value, v))
+                if kinematics:
+                    b = k["body"]
+                    if e.kind == "force":
+                        k["v"] = body_out(b, _OVT.Velocity, localPosition=k["local"])
+                    else:
+                        k["v"] = body_out(b, _OVT.AngularVelocityLocal if k["body_fixed"]
+                                          else _OVT.AngularVelocity,
+                                          localPosition=[0.0, 0.0, 0.0])
+                e.power_w = -float(np.dot(np.asarray(mbs.GetLoadValues(i), dtype=float),
+                                          k["v"]))
 
     def _before(self, t_s: float) -> None:
         if not self._started:
@@ -225,7 +240,9 @@ class EnergyAccount:
                 return
             self._started = True
             self.initial = self.energies()
-        self._powers()
+            self._powers()
+            return
+        self._powers(kinematics=False)
 
     def close(self) -> "EnergySummary":
         """Book the last step (its end power with its forces) and the final energies."""
