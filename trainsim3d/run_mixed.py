@@ -79,10 +79,15 @@ def _shoe_brakes(scenario, places) -> list:
     out = []
     for place in places:
         spec = scenario.model.vehicles[place - 1]
-        if spec.kind == "locomotive" and scenario.raw.get("faults"):
-            raise InputError(f"{scenario.path} [window]: vehicle {place} ({spec.name}) is a "
-                             "locomotive and the run has [[faults]]; 3-D locomotives have no "
-                             "fault zones")
+        if spec.kind == "locomotive":
+            if scenario.raw.get("faults"):
+                raise InputError(f"{scenario.path} [window]: vehicle {place} ({spec.name}) is "
+                                 "a locomotive and the run has [[faults]]; 3-D locomotives "
+                                 "have no fault zones")
+            braking = [e for e in scenario.controls if e.emergency or (e.brake or 0.0) > 0.0]
+            if not braking:  # traction and dynamic-brake runs: no shoe elements needed
+                out.append(None)
+                continue
         b = spec.brake
         if b.law != "blocks":
             raise InputError(f"{scenario.path} [[consist]]: vehicle {place} ({spec.name}) has "

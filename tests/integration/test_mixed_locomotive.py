@@ -88,3 +88,26 @@ def test_locomotive_in_the_window_follows_the_1d_notch(tmp_path):
     assert width > 5e4 and lo > 1e5  # the train is pulled: tension throughout
     f = run.coupling["coupler_force_n"][:, 2]
     assert f.min() >= lo - 0.3 * width and f.max() <= hi + 0.3 * width
+
+
+@pytest.mark.slow
+def test_locomotive_in_the_window_takes_the_air_brake(tmp_path):
+    """About 1 min of CPU. The driver cuts traction and applies the air brake at 0.2 s
+    (50 kPa): the 3-D locomotive's shoes take the 1-D engine's application fraction of the
+    locomotive (its [brake]: 16 blocks of 25 kN) as the wagons' do, the normal force of
+    every shoe fraction x 25 kN (the shoe's own beam share moves it by the wheelset's yaw:
+    0.5 %)."""
+    from trainsim3d.run_mixed import run_mixed_scenario
+
+    driving = "[[driving]]\nat_s = 0.2\nnotch = 0\nbrake_pipe_reduction_kpa = 50.0"
+    run = run_mixed_scenario(load_scenario(_path(tmp_path, driving)), output_dir=None,
+                             plots=False)
+    h = run.histories
+    one_d = run.one_d
+    fraction = float(np.interp(1.5, one_d.t_s, one_d.brake_fraction[:, 0]))
+    assert fraction > 0.05  # the locomotive's brake is on by the window's end
+    for w in range(1, 9):
+        for side in ("left", "right"):
+            assert h[f"v1_ws{w}_{side}_shoe_N_kN"][-1] == pytest.approx(25.0 * fraction,
+                                                                      rel=5e-3)
+        assert h[f"v1_ws{w}_brake_moment_kNm"][-1] > 0.0

@@ -202,7 +202,7 @@ def test_locomotive_braking_against_1d(name):
     assert np.allclose(v3, v1, rtol=1e-2)
     # every wheelset brakes with the 1-D engine's block law: per shoe F = phi(N, V) N with
     # phi the cast-iron law of forces.brakes on the block force (kN) and the speed (km/h),
-    # and the moment about the axle (F_left + F_right) r (the 2016 model's eq. 12). 0.5 %:
+    # and the moment about the axle (F_left + F_right) r (PASSENGER_BRAKING eq. 12). 0.5 %:
     # the friction reads the wheel's rim speed, the test the body's, and the share of 2 N0
     # between a beam's shoes moves with the wheelset's yaw
     from trainsim3d.forces.brakes import BLOCK_FRICTION_LAWS, block_friction

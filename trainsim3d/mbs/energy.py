@@ -40,7 +40,7 @@ force user function, other connector types) are listed in :attr:`EnergyAccount.u
 
 References
 ----------
-TRAIN_TRACK_2016, eq. 12 (the shoes' braking moment whose work is booked here).
+PASSENGER_BRAKING, eq. 12 (the brake moment whose work the shoes' elements carry).
 """
 
 from __future__ import annotations
