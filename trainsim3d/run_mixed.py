@@ -20,10 +20,11 @@ and, given an output folder, writes ``wheels.csv``, ``metrics.json`` (with ``win
 the mixed run), the plots and ``report.html`` (:mod:`trainsim3d.report.mixed_report`).
 
 Locomotives in the window are 3-D locomotives (:mod:`trainsim3d.mbs.locomotive`) whose motors
-follow the 1-D engine's notch of that vehicle. Not modelled in the window (refused): a
-locomotive in a run with air-brake applications or ``[[faults]]`` (no brake shoes on 3-D
-locomotives; fault zones act in the 1-D kernel only), and vehicles whose ``[brake]`` law is
-not ``blocks`` (the 3-D brake shoes need the block data).
+follow the 1-D engine's notch of that vehicle and, in a run with air-brake applications,
+whose brake shoes follow its application fraction as the wagons' do. Not modelled in the
+window (refused): a locomotive in a run with ``[[faults]]`` (fault zones act in the 1-D kernel
+only), and vehicles whose ``[brake]`` law is not ``blocks`` (the 3-D brake shoes need the
+block data).
 """
 
 from __future__ import annotations
