@@ -82,9 +82,9 @@ def test_braking_speed_drop_and_work_balance_against_1d():
     # translation and rotation, from the model's state at the run's start and end) against
     # the work absorbed by every element (shoes, contacts' creep, wedges, centre plates, side
     # bearings, springs: force x relative velocity per step) and the potential energy gained.
-    # Measured: residual 0.05 % of the 53 kJ removed over 1 s (0.014 % over 3 s: TODO
-    # below); what stays is the integrator's own damping (generalized-alpha, spectral radius
-    # 0.8) and the trapezoid's error. 1 % is the issue's bound
+    # Measured: residual 67 J of the 430 kJ removed over the 3 s (0.016 %; 0.049 % over the
+    # first second); what stays is the integrator's own damping (generalized-alpha, spectral
+    # radius 0.8) and the trapezoid's error. 1 % is the issue's bound
     assert balance.unaccounted == ()
     assert balance.kinetic_removed_j > 0.0
     assert abs(balance.closure) < 1e-2
