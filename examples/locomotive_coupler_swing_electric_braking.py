@@ -77,7 +77,7 @@ def main(duration_s: float = 8.0, push_kn: float = PUSH_KN) -> None:
         return -1e3 * push_kn * ramp
 
     add_end_coupler(consist.model, vehicle_end(consist.wagons[-1], "rear"), end="rear",
-                          number=3, force_n=push_n)
+                    number=3, force_n=push_n)
     started = time.process_time()
     rows = []
 
