@@ -26,7 +26,10 @@ to -870 kN) c2 reaches -4.5/-3.1 deg (front/rear) at 3.5 s, c1 -4.4/-6.8 deg at 
 solve stops at 3.71 s. So the paper's steady tilt of about 4 deg (middle) and below 3 deg
 (rear) is not reproduced: in this model nothing centres a locomotive coupler inside its free
 angle, and a compressed coupler pair between two vehicles on their lateral suspension
-buckles. The paper ascribes the tilt's size to the couplers' centring ability (its restoring
+buckles. Three C80 pushed alike (700 kN: c1 about -250 kN, c2 about -480 kN, the same
+coupler data) sway within 1 deg of the centre for 3 s at full push: the wagons, stiffer
+laterally on their centre plates than the locomotives' bodies on flexicoil springs, hold the
+same couplers straight. The paper ascribes the tilt's size to the couplers' centring ability (its restoring
 moment depending on the draft gear's compression); that moment inside the free angle is what
 the coupler model needs before this case can run.
 """
