@@ -20,10 +20,11 @@ and, given an output folder, writes ``wheels.csv``, ``metrics.json`` (with ``win
 the mixed run), the plots and ``report.html`` (:mod:`trainsim3d.report.mixed_report`).
 
 Locomotives in the window are 3-D locomotives (:mod:`trainsim3d.mbs.locomotive`) whose motors
-follow the 1-D engine's notch of that vehicle. Not modelled in the window (refused): a
-locomotive in a run with air-brake applications or ``[[faults]]`` (no brake shoes on 3-D
-locomotives; fault zones act in the 1-D kernel only), and vehicles whose ``[brake]`` law is
-not ``blocks`` (the 3-D brake shoes need the block data).
+follow the 1-D engine's notch of that vehicle and, in a run with air-brake applications,
+whose brake shoes follow its application fraction as the wagons' do. Not modelled in the
+window (refused): a locomotive in a run with ``[[faults]]`` (fault zones act in the 1-D kernel
+only), and vehicles whose ``[brake]`` law is not ``blocks`` (the 3-D brake shoes need the
+block data).
 """
 
 from __future__ import annotations
@@ -80,15 +81,14 @@ def _shoe_brakes(scenario, places) -> list:
     for place in places:
         spec = scenario.model.vehicles[place - 1]
         if spec.kind == "locomotive":
+            if scenario.raw.get("faults"):
+                raise InputError(f"{scenario.path} [window]: vehicle {place} ({spec.name}) is "
+                                 "a locomotive and the run has [[faults]]; 3-D locomotives "
+                                 "have no fault zones")
             braking = [e for e in scenario.controls if e.emergency or (e.brake or 0.0) > 0.0]
-            if braking or scenario.raw.get("faults"):
-                what = "air-brake applications" if braking else "[[faults]]"
-                raise InputError(f"{scenario.path} [window]: vehicle {place} ({spec.name}) is a "
-                                 f"locomotive and the run has {what}; 3-D locomotives have no "
-                                 "brake shoes and no fault zones (a window with a locomotive "
-                                 "takes traction and dynamic-brake runs)")
-            out.append(None)
-            continue
+            if not braking:  # traction and dynamic-brake runs: no shoe elements needed
+                out.append(None)
+                continue
         b = spec.brake
         if b.law != "blocks":
             raise InputError(f"{scenario.path} [[consist]]: vehicle {place} ({spec.name}) has "
