@@ -357,6 +357,7 @@ class ContactGeometry:
         else:
             self.side_left = _prepare(self.wheel_left, self.rail_left, self.setup, step_m,
                                       self.setup.radius_m("left"))
+        self.step_m = step_m
         self.multi_point_gap_m = multi_point_gap_m
         self.min_separation_m = min_separation_m
         self.wheelset_roll = bool(wheelset_roll)

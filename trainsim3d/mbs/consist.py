@@ -58,7 +58,8 @@ from trainsim3d.contact import ContactGeometry, WheelsetTrack
 from trainsim3d.errors import InputError, SolverError
 from trainsim3d.mbs.brake_shoe import (BrakeShoeHandle, BrakeSignal, ShoeBrake,
                                        add_wagon_brake_shoes)
-from trainsim3d.mbs.contact_table import WheelRailTable, build_wheel_rail_table
+from trainsim3d.mbs.contact_table import WheelRailTable
+from trainsim3d.mbs.table_cache import cached_wheel_rail_table
 from trainsim3d.mbs.coupler import CouplerHandle, CouplerSpec, add_coupler
 from trainsim3d.mbs.joins import JoinHandle, add_longitudinal_join, join_force_n
 from trainsim3d.mbs.locomotive import LocomotiveHandle, NotchSchedule, add_locomotive
@@ -115,7 +116,8 @@ _TABLES: dict[tuple, WheelRailTable] = {}
 
 
 def wheel_rail_table(settings: Track3dSettings, *, radius_m: float) -> WheelRailTable:
-    """The contact table of the run's profile pair for wheels of *radius_m* (cached)."""
+    """The contact table of the run's profile pair for wheels of *radius_m* (cached in the
+    process and on disk: :mod:`trainsim3d.mbs.table_cache`)."""
     key = (settings.wheel_profiles, settings.rail_profiles, round(radius_m, 6),
            settings.back_to_back_m, settings.rail_inclination_rad)
     if key not in _TABLES:
@@ -125,7 +127,7 @@ def wheel_rail_table(settings: Track3dSettings, *, radius_m: float) -> WheelRail
                                    wheel_left=settings.wheel_profiles[0],
                                    rail_left=settings.rail_profiles[0],
                                    multi_point_gap_m=3e-3)
-        _TABLES[key] = build_wheel_rail_table(geometry)
+        _TABLES[key] = cached_wheel_rail_table(geometry)
     return _TABLES[key]
 
 
