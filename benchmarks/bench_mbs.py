@@ -67,6 +67,8 @@ def main() -> int:
     parser.add_argument("--settle", type=float, default=0.5, help="settle s")
     parser.add_argument("--support", default="zhai_ballasted", help="track support model")
     parser.add_argument("--wagons", type=int, default=3)
+    parser.add_argument("--element", default="generic",
+                        help="contact element on rigid track: generic | connectors")
     args = parser.parse_args()
     if args.fast:
         sys.exudynFast = True
@@ -83,7 +85,7 @@ def main() -> int:
                              length_m=load_vehicle("c80").length_m)
     t0 = time.perf_counter()
     consist = build_consist([vehicle] * args.wagons, route, settings=settings, start_s_m=3300.0,
-                            speed_mps=60.0 / 3.6)
+                            speed_mps=60.0 / 3.6, contact_element=args.element)
     built = time.perf_counter() - t0
     contact_time = consist.time_contacts()
     simulated = args.settle + args.duration
@@ -102,6 +104,8 @@ def main() -> int:
         ("bodies (vehicle / all)", f"{vehicle_bodies} / {consist.n_bodies}"),
         ("wheel-rail contacts", f"{consist.n_contacts} ({settings.creep_law}, LM/CHN60 1:40)"),
         ("track support", args.support),
+        ("contact element", args.element if args.support == "rigid" else "connectors (track "
+         "masses)"),
         ("step", f"{settings.step_s:g} s, fixed"),
         ("integrator", "generalized-alpha (rho_inf 0.8), EigenSparse, 1 thread"
          + (", exudynFast" if args.fast else "")),

@@ -70,7 +70,7 @@ from trainsim3d.mbs.speed_control import (SpeedController, add_point_force,
 from trainsim3d.mbs.system import MbsModel, SolverSettings
 from trainsim3d.mbs.wagon import WagonHandle, add_wagon
 from trainsim3d.mbs.wheel_rail import (RailFriction, WheelRailHandle, WheelRailSettings,
-                                       add_wheel_rail)
+                                       add_wheel_rails, time_contact_elements)
 from trainsim3d.params.mbs import MbsWagon
 from trainsim3d.params.mbs_locomotive import MbsLocomotive
 from trainsim3d.params.specs import TractionSpec
@@ -328,27 +328,10 @@ class Consist3d:
             return "the state at the failure could not be read"
 
     def time_contacts(self) -> Callable[[], tuple[int, float]]:
-        """Wrap every contact element's user function with a timer (for benchmarks).
-
-        Returns a function giving ``(calls, seconds)`` spent inside them so far. The timer adds
-        two ``perf_counter`` calls per evaluation (about 0.1 us against the element's few us).
-        """
-        calls, spent = [0], [0.0]
-        connectors = sorted({wheel._connector for c in self.contacts
-                             for wheel in (c.left, c.right)})
-        mbs = self.model.mbs
-        for connector in connectors:
-            fn = mbs.GetObjectParameter(connector, "springForceTorqueUserFunction")["function"]
-
-            def timed(*args, fn=fn):
-                t0 = time.perf_counter()
-                out = fn(*args)
-                spent[0] += time.perf_counter() - t0
-                calls[0] += 1
-                return out
-
-            mbs.SetObjectParameter(connector, "springForceTorqueUserFunction", timed)
-        return lambda: (calls[0], spent[0])
+        """Wrap every contact element's user function with a timer (for benchmarks): a function
+        giving ``(calls, seconds)`` spent inside them so far
+        (:func:`trainsim3d.mbs.wheel_rail.time_contact_elements`)."""
+        return time_contact_elements(self.model, self.contacts)
 
     def meshes(self):
         """Body shapes at the current pose (for :mod:`trainsim3d.report.scene3d`)."""
@@ -558,8 +541,8 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
                   speed_mps: float, couplers: Sequence[np.ndarray] | None = None,
                   first_coupler: int = 1,
                   brakes: Sequence[tuple[ShoeBrake, BrakeSignal] | None] | None = None,
-                  traction: Sequence[tuple[TractionSpec, NotchSchedule] | None] | None = None
-                  ) -> Consist3d:
+                  traction: Sequence[tuple[TractionSpec, NotchSchedule] | None] | None = None,
+                  contact_element: str = "generic") -> Consist3d:
     """Build a 3-D consist: wagons, contact, rails, joins and speed holding (module docstring).
 
     Parameters
@@ -583,6 +566,9 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
     brakes
         Per vehicle ``(ShoeBrake, BrakeSignal)`` or ``None`` (unbraked); the signals' times
         are run times (``t = 0`` at the end of the settle).
+    contact_element
+        How the wheel-rail contacts enter Exudyn on rigid track
+        (:data:`trainsim3d.mbs.wheel_rail.ELEMENTS`; the same forces either way).
     traction
         Per vehicle ``(TractionSpec, NotchSchedule)`` for a locomotive's motors (its
         ``[traction]`` as the 1-D loader reads it and its notches; run times), or ``None``.
@@ -619,11 +605,11 @@ def build_consist(vehicles: Sequence[ConsistVehicle], alignment: Alignment, *,
                                    gauge_face=settings.friction_flange[0]),
         friction_right=RailFriction(top=settings.friction_top[1],
                                     gauge_face=settings.friction_flange[1]))
-    contacts = []
-    for wagon in wagons:
-        for ws in wagon.wheelsets:
-            table = wheel_rail_table(settings, radius_m=ws.radius_m)
-            contacts.append(add_wheel_rail(model, ws, rails, table, settings=contact_settings))
+    wheelsets = [ws for wagon in wagons for ws in wagon.wheelsets]
+    contacts = add_wheel_rails(model, wheelsets, rails,
+                               [wheel_rail_table(settings, radius_m=ws.radius_m)
+                                for ws in wheelsets],
+                               settings=contact_settings, element=contact_element)
     joins, coupler_handles = [], []
     if couplers is not None:
         coupler_handles = _add_couplers(model, wagons, couplers, first_coupler)

@@ -413,6 +413,7 @@ class WheelContactHandle:
     side: str
     _connector: int = field(repr=False)
     _call: object = field(repr=False)
+    _group: object = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -565,3 +566,303 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
     return WheelRailHandle(prefix=f"v{wheelset.vehicle}_ws{wheelset.index}",
                            left=handles["left"], right=handles["right"], _wheelset=wheelset,
                            _rails=rails)
+
+
+# --- all contacts of many wheelsets in one element (rigid track) --------------------------------
+
+ELEMENTS = ("generic", "connectors")
+"""How the contact elements enter Exudyn on rigid track (:func:`add_wheel_rails`):
+``generic`` puts every wheelset of one contact table into one ``ObjectGenericODE2`` whose
+force function evaluates all their wheels in one compiled call and whose Jacobian function
+returns the compiled finite-difference Jacobian of each wheelset's block (one Python call per
+Newton iteration and per Jacobian for the whole group); ``connectors`` is one connector per
+wheelset (:func:`add_wheel_rail`), the reference path. Under track masses every wheel keeps its
+own connector (the generic element covers ground anchors only)."""
+
+FD_RELATIVE_EPSILON = 1e-7
+FD_MINIMUM_COORDINATE = 1e-2
+"""Finite-difference steps of the generic element's Jacobian, ``eps = 1e-7 max(1e-2, |x|)``:
+Exudyn's defaults for its own numerical differentiation (``numericalDifferentiation.
+relativeEpsilon``, ``minimumCoordinateSize``), so the Jacobian is the one Exudyn would compute
+for the connectors, by forward differences."""
+ROTATION_INCREMENTS = True
+
+
+@numba.njit(cache=True)
+def _rotation_vector_matrix(r0, r1, r2):  # pragma: no cover - compiled
+    """Rodrigues' formula: the rotation matrix of the rotation vector ``(r0, r1, r2)``."""
+    th2 = r0 * r0 + r1 * r1 + r2 * r2
+    th = math.sqrt(th2)
+    if th < 1e-8:
+        a = 1.0 - th2 / 6.0
+        b = 0.5 - th2 / 24.0
+    else:
+        a = math.sin(th) / th
+        b = (1.0 - math.cos(th)) / th2
+    m = np.empty((3, 3))
+    m[0, 0] = 1.0 - b * (r1 * r1 + r2 * r2)
+    m[1, 1] = 1.0 - b * (r0 * r0 + r2 * r2)
+    m[2, 2] = 1.0 - b * (r0 * r0 + r1 * r1)
+    m[0, 1] = -a * r2 + b * r0 * r1
+    m[1, 0] = a * r2 + b * r0 * r1
+    m[0, 2] = a * r1 + b * r0 * r2
+    m[2, 0] = -a * r1 + b * r0 * r2
+    m[1, 2] = -a * r0 + b * r1 * r2
+    m[2, 1] = a * r0 + b * r1 * r2
+    return m
+
+
+@numba.njit(cache=True)
+def _wheelset_block(k, q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis,
+                    vals, irr, par, ktab, work, diag, f6, drot):  # pragma: no cover - compiled
+    """Generalized force ``f6`` (global force, body-frame moment) of the wheels of wheelset
+    ``k`` from the element coordinates: the connector's kinematics (displacement, Tait-Bryan
+    angles, velocity and angular velocity of the wheelset's joint frame relative to the ground
+    anchor's, in the anchor's joint axes) and :func:`_wheel_kernel` for each wheel. ``drot``
+    is a body-frame rotation increment applied on top (``R exp(drot)``: the Lie-group
+    increment of the node's rotation, for the Jacobian)."""
+    b = 6 * k
+    s = slots[k]
+    rb = _rotation_vector_matrix(refs[k, 3] + q[b + 3], refs[k, 4] + q[b + 4],
+                                 refs[k, 5] + q[b + 5])
+    if drot[0] != 0.0 or drot[1] != 0.0 or drot[2] != 0.0:
+        rb = rb @ _rotation_vector_matrix(drot[0], drot[1], drot[2])
+    jg = frames[s] @ joint
+    dp = np.empty(3)
+    for c in range(3):
+        dp[c] = refs[k, c] + q[b + c] - origins[s, c]
+    d = jg.T @ dp
+    vj = jg.T @ qt[b:b + 3]
+    wj = jg.T @ (rb @ qt[b + 3:b + 6])
+    a = jg.T @ (rb @ joint)
+    yaw = math.atan2(-a[1, 2], a[2, 2])
+    roll = math.asin(min(max(a[0, 2], -1.0), 1.0))
+    total = np.zeros(6)
+    one = np.empty(6)
+    for i in range(sides.size):
+        _wheel_kernel(d[0], d[1], d[2], yaw, roll, vj[0], vj[1], vj[2], wj[0], wj[1], wj[2],
+                      sides[i], y_axis, yaw_axis, vals[i], irr[k, i], par[i], ktab, work[i],
+                      one, diag[k, i])
+        for c in range(6):
+            total[c] -= one[c]
+    force = jg @ total[:3]
+    moment = rb.T @ (jg @ total[3:])
+    for c in range(3):
+        f6[c] = force[c]
+        f6[3 + c] = moment[c]
+
+
+@numba.njit(cache=True)
+def _group_forces(q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis, vals,
+                  irr, par, ktab, work, diag, f):  # pragma: no cover - compiled
+    """The generic element's force vector: :func:`_wheelset_block` for every wheelset."""
+    f6 = np.empty(6)
+    drot = np.zeros(3)
+    for k in range(refs.shape[0]):
+        _wheelset_block(k, q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis,
+                        vals, irr, par, ktab, work, diag, f6, drot)
+        f[6 * k:6 * k + 6] = f6
+
+
+@numba.njit(cache=True)
+def _group_jacobian(q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis, vals,
+                    irr, par, ktab, work, diag, f_q, f_v, jac):  # pragma: no cover - compiled
+    """Jacobian of the element's left-hand side (minus its forces) times ``f_q`` (positions)
+    and ``f_v`` (velocities): forward differences of each wheelset's block, which depends on
+    that wheelset's twelve coordinates only (the off-diagonal blocks are zero). Rotations are
+    perturbed as body-frame increments (``R exp(eps e_i)``, the Lie-group integrator's
+    unknowns), positions and all velocities additively."""
+    jac[:, :] = 0.0
+    f0 = np.empty(6)
+    f1 = np.empty(6)
+    qp = q.copy()
+    vp = qt.copy()
+    zero = np.zeros(3)
+    drot = np.zeros(3)
+    for k in range(refs.shape[0]):
+        b = 6 * k
+        _wheelset_block(k, q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis,
+                        vals, irr, par, ktab, work, diag, f0, zero)
+        for i in range(6):
+            for level in range(2):
+                x = qp if level == 0 else vp
+                factor = f_q if level == 0 else f_v
+                if factor == 0.0:
+                    continue
+                local = level == 0 and i >= 3 and ROTATION_INCREMENTS
+                x0 = x[b + i]
+                eps = FD_RELATIVE_EPSILON * max(FD_MINIMUM_COORDINATE, 0.0 if local else abs(x0))
+                if local:
+                    drot[i - 3] = eps
+                else:
+                    x[b + i] = x0 + eps
+                _wheelset_block(k, qp, vp, refs, slots, origins, frames, joint, sides, y_axis,
+                                yaw_axis, vals, irr, par, ktab, work, diag, f1, drot)
+                x[b + i] = x0
+                drot[:] = 0.0
+                for r in range(6):
+                    jac[b + r, b + i] -= factor * (f1[r] - f0[r]) / eps
+
+
+class _ContactGroup:
+    """The wheelsets of one contact table in one generic element (see :data:`ELEMENTS`)."""
+
+    def __init__(self, model: MbsModel, rails, table: WheelRailTable,
+                 settings: WheelRailSettings) -> None:
+        self.model = model
+        self.rails = rails
+        self.table = table
+        self.wheelsets: list = []
+        self.seats: list = []
+        self.sides = np.array([1.0, -1.0])
+        self.vals = _stacked_values(table)
+        self.par = np.stack([settings.parameter_vector(side, table) for side in SIDES_LR])
+        self.ktab = kalker_table(float(table.poisson))
+        self.work = np.zeros((2, 11, 2))
+        self.element = -1
+        self.calls = [0, 0]  # force, Jacobian evaluations
+
+    def add(self, wheelset, seat) -> int:
+        self.wheelsets.append(wheelset)
+        self.seats.append(seat)
+        return len(self.wheelsets) - 1
+
+    def finish(self) -> None:
+        """Create the element (after every wheelset of the group has been added)."""
+        model = self.model
+        n = len(self.wheelsets)
+        self.refs = np.array([model.reference_coordinates(ws.body) for ws in self.wheelsets])
+        self.slots = np.array([seat.slot for seat in self.seats], dtype=np.int64)
+        self.irr = np.zeros((n, 2, 6))
+        self.diag = np.zeros((n, 2, N_DIAG))
+        self.f = np.zeros(6 * n)
+        self.jac = np.zeros((6 * n, 6 * n))
+        self._index = None
+        self._state_of = None
+        self._state_diag = np.zeros_like(self.diag)
+        self._state_f = np.zeros_like(self.f)
+        self.gather()
+        model.add_pre_step(lambda _t_s: self.gather())  # after the rails' own update
+        empty = exu.MatrixContainer()
+        model._assembled = False  # a new object: outputs assemble again before reading
+        self.element = int(model.mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=[ws.body._node for ws in self.wheelsets], massMatrix=empty,
+            stiffnessMatrix=empty, dampingMatrix=empty, forceVector=[0.0] * (6 * n),
+            forceUserFunction=self.force, jacobianUserFunction=self.jacobian,
+            visualization=eii.VObjectGenericODE2(show=False))))
+
+    def gather(self) -> None:
+        """Copy the rails' live irregularity rows of every wheelset (once per step)."""
+        for k, seat in enumerate(self.seats):
+            self.irr[k] = seat.irregularity_rows()
+
+    def _args(self):
+        origins, frames = self.rails.anchors()
+        t = self.table
+        return (self.refs, self.slots, origins, frames, JOINT_ROTATION, self.sides, t.y_m,
+                t.yaw_rad, self.vals, self.irr, self.par, self.ktab, self.work, self.diag)
+
+    def force(self, mbs, t, index, q, q_t):
+        self.calls[0] += 1
+        _group_forces(np.asarray(q), np.asarray(q_t), *self._args(), self.f)
+        return self.f
+
+    def jacobian(self, mbs, t, index, q, q_t, f_q, f_v):
+        self.calls[1] += 1
+        _group_jacobian(np.asarray(q), np.asarray(q_t), *self._args(), float(f_q), float(f_v),
+                        self.jac)
+        return self.jac
+
+    def state(self, k: int, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """Diagnostics of one wheel and the wheelset's generalized force, current state (all
+        wheelsets evaluated once per coordinate read: a sample asks for every wheel)."""
+        q_sys, qt_sys = self.model.step_coordinates()
+        if self._state_of is not q_sys:
+            if self._index is None:
+                self._index = np.concatenate([self.model.node_index(ws.body) + np.arange(6)
+                                              for ws in self.wheelsets])
+            args = list(self._args())
+            args[-1] = self._state_diag
+            _group_forces(q_sys[self._index], qt_sys[self._index], *args, self._state_f)
+            self._state_of = q_sys  # held: its id is not reused while it is compared
+        i = 0 if side == "left" else 1
+        return self._state_diag[k, i].copy(), self._state_f[6 * k:6 * k + 6].copy()
+
+
+SIDES_LR = ("left", "right")
+
+
+def add_wheel_rails(model: MbsModel, wheelsets, rails, tables, *,
+                    settings: WheelRailSettings | None = None,
+                    element: str = "generic") -> list[WheelRailHandle]:
+    """Add the contact elements of all *wheelsets* (``tables[i]`` the contact table of
+    ``wheelsets[i]``) on *rails*: on rigid track with ``element="generic"`` one generic element
+    per table (:data:`ELEMENTS`), else :func:`add_wheel_rail` per wheelset. The same contact
+    law and kinematics either way (tests/unit/mbs/test_wheel_rail_generic.py)."""
+    if element not in ELEMENTS:
+        raise unknown_name_error("wheel-rail element", element, ELEMENTS, where="add_wheel_rails")
+    settings = settings or WheelRailSettings()
+    from trainsim3d.track.support import RigidTrack
+
+    if (element == "connectors" or settings.coupling != "implicit"
+            or not isinstance(rails.support, RigidTrack)):
+        return [add_wheel_rail(model, ws, rails, table, settings=settings)
+                for ws, table in zip(wheelsets, tables)]
+    groups: dict[int, _ContactGroup] = {}
+    handles = []
+    for ws, table in zip(wheelsets, tables):
+        group = groups.get(id(table))
+        if group is None:
+            group = groups[id(table)] = _ContactGroup(model, rails, table, settings)
+        seat = rails.attach(ws)
+        k = group.add(ws, seat)
+        wheels = {side: WheelContactHandle(
+            side=side, _connector=-1, _group=group,
+            _call=(lambda mbs, _c, group=group, k=k, side=side: group.state(k, side)))
+            for side in SIDES_LR}
+        step = float(table.y_m[1] - table.y_m[0])
+        rails.set_lateral_limits(ws, -float(table.y_m[-1]) + step, -float(table.y_m[0]) - step)
+        handles.append(WheelRailHandle(prefix=f"v{ws.vehicle}_ws{ws.index}", left=wheels["left"],
+                                       right=wheels["right"], _wheelset=ws, _rails=rails))
+    for group in groups.values():
+        group.finish()
+    return handles
+
+
+def time_contact_elements(model: MbsModel, handles) -> "callable":
+    """Wrap the user functions of the contact elements of *handles* with a timer (benchmarks).
+
+    Returns a function giving ``(calls, CPU seconds)`` spent inside them so far (force and
+    Jacobian evaluations of generic elements, force evaluations of connectors). CPU time, not
+    wall time: on a loaded machine a wall-clock timer counts the waits for a core. The timer
+    adds two ``process_time`` calls per evaluation (about 1 us)."""
+    import time
+
+    calls, spent = [0], [0.0]
+
+    def timed(fn):
+        def wrapper(*args):
+            t0 = time.process_time()
+            out = fn(*args)
+            spent[0] += time.process_time() - t0
+            calls[0] += 1
+            return out
+        return wrapper
+
+    mbs = model.mbs
+    seen = set()
+    for handle in handles:
+        for wheel in (handle.left, handle.right):
+            group = wheel._group
+            if group is not None:
+                if id(group) not in seen:
+                    seen.add(id(group))
+                    for name in ("forceUserFunction", "jacobianUserFunction"):
+                        fn = mbs.GetObjectParameter(group.element, name)["function"]
+                        mbs.SetObjectParameter(group.element, name, timed(fn))
+            elif wheel._connector not in seen:
+                seen.add(wheel._connector)
+                name = "springForceTorqueUserFunction"
+                fn = mbs.GetObjectParameter(wheel._connector, name)["function"]
+                mbs.SetObjectParameter(wheel._connector, name, timed(fn))
+    return lambda: (calls[0], spent[0])
