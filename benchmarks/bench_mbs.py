@@ -104,8 +104,7 @@ def main() -> int:
         ("bodies (vehicle / all)", f"{vehicle_bodies} / {consist.n_bodies}"),
         ("wheel-rail contacts", f"{consist.n_contacts} ({settings.creep_law}, LM/CHN60 1:40)"),
         ("track support", args.support),
-        ("contact element", args.element if args.support == "rigid" else "connectors (track "
-         "masses)"),
+        ("contact element", args.element),
         ("step", f"{settings.step_s:g} s, fixed"),
         ("integrator", "generalized-alpha (rho_inf 0.8), EigenSparse, 1 thread"
          + (", exudynFast" if args.fast else "")),

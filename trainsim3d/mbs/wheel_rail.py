@@ -576,8 +576,9 @@ ELEMENTS = ("generic", "connectors")
 force function evaluates all their wheels in one compiled call and whose Jacobian function
 returns the compiled finite-difference Jacobian of each wheelset's block (one Python call per
 Newton iteration and per Jacobian for the whole group); ``connectors`` is one connector per
-wheelset (:func:`add_wheel_rail`), the reference path. Under track masses every wheel keeps its
-own connector (the generic element covers ground anchors only)."""
+wheelset on rigid track and one per wheel on track masses (:func:`add_wheel_rail`), the
+reference path. On track masses the generic element's nodes are the wheelsets and every wheel's
+contact track mass, and each wheel's Jacobian block couples its wheelset and its track mass."""
 
 FD_RELATIVE_EPSILON = 1e-7
 FD_MINIMUM_COORDINATE = 1e-2
@@ -704,6 +705,124 @@ def _group_jacobian(q, qt, refs, slots, origins, frames, joint, sides, y_axis, y
                     jac[b + r, b + i] -= factor * (f1[r] - f0[r]) / eps
 
 
+@numba.njit(cache=True)
+def _mass_wheel(w, q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr, par,
+                ktab, work, diag, joint, f12, drot_ws, drot_rail):  # pragma: no cover - compiled
+    """Wheel ``w`` between its wheelset and its contact track mass (both element nodes): the
+    connector's kinematics relative to the track mass's joint frame (displacement, Tait-Bryan
+    angles, velocity and angular velocity differences in its axes), :func:`_wheel_kernel`, and
+    the generalized forces ``f12`` on the wheelset (0:6) and the track mass (6:12): global
+    forces, body-frame moments, the track mass taking the opposite force and moment at its
+    centre as the connector applies them. ``drot_*``: body-frame rotation increments (see
+    :func:`_wheelset_block`)."""
+    k = wheel_ws[w]
+    r = wheel_rail[w]
+    i = 0 if sides[w] > 0.0 else 1
+    bk = 6 * k
+    br = 6 * r
+    rk = _rotation_vector_matrix(refs[k, 3] + q[bk + 3], refs[k, 4] + q[bk + 4],
+                                 refs[k, 5] + q[bk + 5])
+    rr = _rotation_vector_matrix(refs[r, 3] + q[br + 3], refs[r, 4] + q[br + 4],
+                                 refs[r, 5] + q[br + 5])
+    if drot_ws[0] != 0.0 or drot_ws[1] != 0.0 or drot_ws[2] != 0.0:
+        rk = rk @ _rotation_vector_matrix(drot_ws[0], drot_ws[1], drot_ws[2])
+    if drot_rail[0] != 0.0 or drot_rail[1] != 0.0 or drot_rail[2] != 0.0:
+        rr = rr @ _rotation_vector_matrix(drot_rail[0], drot_rail[1], drot_rail[2])
+    j0 = rr @ joint
+    dp = np.empty(3)
+    dv = np.empty(3)
+    for c in range(3):
+        dp[c] = refs[k, c] + q[bk + c] - refs[r, c] - q[br + c]
+        dv[c] = qt[bk + c] - qt[br + c]
+    dw = rk @ qt[bk + 3:bk + 6] - rr @ qt[br + 3:br + 6]
+    d = j0.T @ dp
+    vj = j0.T @ dv
+    wj = j0.T @ dw
+    a = j0.T @ (rk @ joint)
+    yaw = math.atan2(-a[1, 2], a[2, 2])
+    roll = math.asin(min(max(a[0, 2], -1.0), 1.0))
+    one = np.empty(6)
+    _wheel_kernel(d[0], d[1], d[2], yaw, roll, vj[0], vj[1], vj[2], wj[0], wj[1], wj[2],
+                  sides[w], y_axis, yaw_axis, vals[i], irr[w], par[i], ktab, work[w], one,
+                  diag[w])
+    force = j0 @ one[:3]  # the value Exudyn adds to the track mass; the wheelset gets minus
+    moment = j0 @ one[3:]
+    mk = rk.T @ moment
+    mr = rr.T @ moment
+    for c in range(3):
+        f12[c] = -force[c]
+        f12[3 + c] = -mk[c]
+        f12[6 + c] = force[c]
+        f12[9 + c] = mr[c]
+
+
+@numba.njit(cache=True)
+def _mass_forces(q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr, par,
+                 ktab, work, diag, joint, f):  # pragma: no cover - compiled
+    """The generic element's force vector on track masses: every wheel's :func:`_mass_wheel`."""
+    f[:] = 0.0
+    f12 = np.empty(12)
+    zero = np.zeros(3)
+    for w in range(sides.size):
+        _mass_wheel(w, q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr,
+                    par, ktab, work, diag, joint, f12, zero, zero)
+        bk = 6 * wheel_ws[w]
+        br = 6 * wheel_rail[w]
+        for c in range(6):
+            f[bk + c] += f12[c]
+            f[br + c] += f12[6 + c]
+
+
+@numba.njit(cache=True)
+def _mass_jacobian(q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr, par,
+                   ktab, work, diag, joint, f_q, f_v, jac):  # pragma: no cover - compiled
+    """Jacobian of the track-mass element's left-hand side (see :func:`_group_jacobian`): per
+    wheel, forward differences over the twelve coordinates (and twelve velocities) of its
+    wheelset and its track mass, added into their rows and columns."""
+    jac[:, :] = 0.0
+    f0 = np.empty(12)
+    f1 = np.empty(12)
+    qp = q.copy()
+    vp = qt.copy()
+    zero = np.zeros(3)
+    d_ws = np.zeros(3)
+    d_rail = np.zeros(3)
+    cols = np.empty(12, dtype=np.int64)
+    for w in range(sides.size):
+        bk = 6 * wheel_ws[w]
+        br = 6 * wheel_rail[w]
+        for c in range(6):
+            cols[c] = bk + c
+            cols[6 + c] = br + c
+        _mass_wheel(w, q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr,
+                    par, ktab, work, diag, joint, f0, zero, zero)
+        for j in range(12):
+            col = cols[j]
+            rot = (j % 6) >= 3
+            for level in range(2):
+                factor = f_q if level == 0 else f_v
+                if factor == 0.0:
+                    continue
+                x = qp if level == 0 else vp
+                local = level == 0 and rot and ROTATION_INCREMENTS
+                x0 = x[col]
+                eps = FD_RELATIVE_EPSILON * max(FD_MINIMUM_COORDINATE, 0.0 if local else abs(x0))
+                if local:
+                    if j < 6:
+                        d_ws[j - 3] = eps
+                    else:
+                        d_rail[j - 9] = eps
+                else:
+                    x[col] = x0 + eps
+                _mass_wheel(w, qp, vp, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis,
+                            vals, irr, par, ktab, work, diag, joint, f1, d_ws, d_rail)
+                x[col] = x0
+                d_ws[:] = 0.0
+                d_rail[:] = 0.0
+                for row in range(12):
+                    jac[cols[row], col] -= factor * (f1[row] - f0[row]) / eps
+
+
 class _ContactGroup:
     """The wheelsets of one contact table in one generic element (see :data:`ELEMENTS`)."""
 
@@ -789,6 +908,80 @@ class _ContactGroup:
         return self._state_diag[k, i].copy(), self._state_f[6 * k:6 * k + 6].copy()
 
 
+class _MassContactGroup(_ContactGroup):
+    """The wheels of one contact table on track masses in one generic element: its nodes are
+    the wheelsets and then each wheel's contact track mass (wheel ``w = 2 k + (0 left, 1
+    right)`` of wheelset ``k`` on node ``n + w``)."""
+
+    def finish(self) -> None:
+        model = self.model
+        n = len(self.wheelsets)
+        rails_bodies = []
+        for seat in self.seats:
+            for side in SIDES_LR:
+                node = seat._contact_nodes[side]
+                rails_bodies.append(next(b for b in seat.track_bodies if b._node == node))
+        bodies = [ws.body for ws in self.wheelsets] + rails_bodies
+        self.bodies = bodies
+        self.refs = np.array([model.reference_coordinates(b) for b in bodies])
+        self.wheel_ws = np.repeat(np.arange(n, dtype=np.int64), 2)
+        self.wheel_rail = n + np.arange(2 * n, dtype=np.int64)
+        self.wheel_sides = np.tile(self.sides, n)
+        self.irr = np.zeros((2 * n, 6))
+        self.diag = np.zeros((2 * n, N_DIAG))
+        self.work = np.zeros((2 * n, 11, 2))
+        size = 6 * len(bodies)
+        self.f = np.zeros(size)
+        self.jac = np.zeros((size, size))
+        self._index = None
+        self._state_of = None
+        self._state_diag = np.zeros_like(self.diag)
+        self._state_f = np.zeros_like(self.f)
+        self.gather()
+        model.add_pre_step(lambda _t_s: self.gather())  # after the rails' own update
+        empty = exu.MatrixContainer()
+        model._assembled = False  # a new object: outputs assemble again before reading
+        self.element = int(model.mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=[b._node for b in bodies], massMatrix=empty, stiffnessMatrix=empty,
+            dampingMatrix=empty, forceVector=[0.0] * size, forceUserFunction=self.force,
+            jacobianUserFunction=self.jacobian, visualization=eii.VObjectGenericODE2(
+                show=False))))
+
+    def gather(self) -> None:
+        for k, seat in enumerate(self.seats):
+            self.irr[2 * k] = seat.irregularity("left")
+            self.irr[2 * k + 1] = seat.irregularity("right")
+
+    def _args(self):
+        t = self.table
+        return (self.refs, self.wheel_ws, self.wheel_rail, self.wheel_sides, t.y_m, t.yaw_rad,
+                self.vals, self.irr, self.par, self.ktab, self.work, self.diag, JOINT_ROTATION)
+
+    def force(self, mbs, t, index, q, q_t):
+        self.calls[0] += 1
+        _mass_forces(np.asarray(q), np.asarray(q_t), *self._args(), self.f)
+        return self.f
+
+    def jacobian(self, mbs, t, index, q, q_t, f_q, f_v):
+        self.calls[1] += 1
+        _mass_jacobian(np.asarray(q), np.asarray(q_t), *self._args(), float(f_q), float(f_v),
+                       self.jac)
+        return self.jac
+
+    def state(self, k: int, side: str) -> tuple[np.ndarray, np.ndarray]:
+        q_sys, qt_sys = self.model.step_coordinates()
+        if self._state_of is not q_sys:
+            if self._index is None:
+                self._index = np.concatenate([self.model.node_index(b) + np.arange(6)
+                                              for b in self.bodies])
+            args = list(self._args())
+            args[-2] = self._state_diag
+            _mass_forces(q_sys[self._index], qt_sys[self._index], *args, self._state_f)
+            self._state_of = q_sys
+        w = 2 * k + (0 if side == "left" else 1)
+        return self._state_diag[w].copy(), self._state_f[6 * k:6 * k + 6].copy()
+
+
 SIDES_LR = ("left", "right")
 
 
@@ -796,24 +989,25 @@ def add_wheel_rails(model: MbsModel, wheelsets, rails, tables, *,
                     settings: WheelRailSettings | None = None,
                     element: str = "generic") -> list[WheelRailHandle]:
     """Add the contact elements of all *wheelsets* (``tables[i]`` the contact table of
-    ``wheelsets[i]``) on *rails*: on rigid track with ``element="generic"`` one generic element
-    per table (:data:`ELEMENTS`), else :func:`add_wheel_rail` per wheelset. The same contact
-    law and kinematics either way (tests/unit/mbs/test_wheel_rail_generic.py)."""
+    ``wheelsets[i]``) on *rails*: with ``element="generic"`` one generic element per table
+    (:data:`ELEMENTS`; rigid track or track masses), with ``"connectors"`` (or the explicit
+    coupling) :func:`add_wheel_rail` per wheelset. The same contact law and kinematics either
+    way (tests/unit/mbs/test_wheel_rail_generic.py)."""
     if element not in ELEMENTS:
         raise unknown_name_error("wheel-rail element", element, ELEMENTS, where="add_wheel_rails")
     settings = settings or WheelRailSettings()
     from trainsim3d.track.support import RigidTrack
 
-    if (element == "connectors" or settings.coupling != "implicit"
-            or not isinstance(rails.support, RigidTrack)):
+    if element == "connectors" or settings.coupling != "implicit":
         return [add_wheel_rail(model, ws, rails, table, settings=settings)
                 for ws, table in zip(wheelsets, tables)]
+    kind = _ContactGroup if isinstance(rails.support, RigidTrack) else _MassContactGroup
     groups: dict[int, _ContactGroup] = {}
     handles = []
     for ws, table in zip(wheelsets, tables):
         group = groups.get(id(table))
         if group is None:
-            group = groups[id(table)] = _ContactGroup(model, rails, table, settings)
+            group = groups[id(table)] = kind(model, rails, table, settings)
         seat = rails.attach(ws)
         k = group.add(ws, seat)
         wheels = {side: WheelContactHandle(

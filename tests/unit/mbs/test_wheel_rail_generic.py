@@ -21,10 +21,10 @@ POSES = [(0.0, 0.0), (0.004, 0.003), (-0.007, -0.004), (0.0095, 0.006)]
 MOTION_POSES = [(0.0, 0.0), (0.003, 0.002), (-0.004, -0.002), (0.005, 0.0)]
 
 
-def _model(table, element, *, poses=POSES, route="curve_r300", s_m=3300.0):
+def _model(table, element, *, support, poses=POSES, route="curve_r300", s_m=3300.0):
     alignment = load_route(route)
     model = MbsModel()
-    rails = Rails(model, alignment, support="rigid")
+    rails = Rails(model, alignment, support=support)
     sets = [add_wheelset(model, alignment, vehicle=1, index=k + 1, s_m=s_m + 3.0 * k,
                          mass_kg=WHEELSET_MASS_KG, roll_yaw_inertia_kgm2=ROLL_YAW_INERTIA_KGM2,
                          spin_inertia_kgm2=SPIN_INERTIA_KGM2, radius_m=RADIUS_M,
@@ -37,15 +37,19 @@ def _model(table, element, *, poses=POSES, route="curve_r300", s_m=3300.0):
     return model, handles
 
 
-def test_same_forces_at_the_same_state(fine_table):
+SUPPORTS = ["rigid", "zhai_ballasted"]  # ground anchors; track masses (two bodies per wheel)
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_same_forces_at_the_same_state(fine_table, support):
     """At the built state (wheels sunk into the rails by the build's static height, moving at
     16 m/s on the R 300 m curve with lateral shifts and yaw), every diagnostic of every wheel
     agrees: the two paths compute the same kinematics by different routes (Exudyn's connector
     outputs against Rodrigues' formula and the anchor frames in compiled code) and call the same
     kernel, so they differ by rounding only (1e-9 relative, plus 1e-6 absolute for quantities
     near zero such as spin creepage; forces are 1e4-1e5 N)."""
-    ref_model, ref = _model(fine_table, "connectors")
-    fast_model, fast = _model(fine_table, "generic")
+    ref_model, ref = _model(fine_table, "connectors", support=support)
+    fast_model, fast = _model(fine_table, "generic", support=support)
     ref_model.assemble()
     fast_model.assemble()
     loaded = 0
@@ -60,7 +64,8 @@ def test_same_forces_at_the_same_state(fine_table):
     assert loaded >= 1  # the flange case is in it
 
 
-def test_same_motion(fine_table):
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_same_motion(fine_table, support):
     """0.1 s of free motion from those poses: lateral shift and yaw of every wheelset and the
     wheel forces agree. Both solves stop at Newton's tolerance (relative 1e-6 of MbsModel), with
     different Jacobians (the connectors' from Exudyn, the generic element's from the compiled
@@ -70,7 +75,11 @@ def test_same_motion(fine_table):
     1 % change of one wheel's force moves Q by 0.5 kN)."""
     results = []
     for element in ("connectors", "generic"):
-        model, handles = _model(fine_table, element, poses=MOTION_POSES)
+        # on track masses the built pose starts from zero penetration on light rail masses and
+        # the reference path's Newton fails with offsets (issue 10: known); centred wheelsets
+        # on the curve still run into their flanging equilibrium
+        poses = MOTION_POSES if support == "rigid" else [(0.0, 0.0)] * 4
+        model, handles = _model(fine_table, element, support=support, poses=poses)
         model.solve(0.1)
         results.append([h.sample(model) for h in handles])
     for a, b in zip(*results):
