@@ -1,6 +1,7 @@
 """Cost of a 3-D window: three loaded C80 on the R 300 m curve, with contact and track masses.
 
-Run: ``.venv/bin/python benchmarks/bench_mbs.py [--fast] [--duration S] [--support NAME]``.
+Run: ``.venv/bin/python benchmarks/bench_mbs.py [--fast] [--duration S] [--support NAME]
+[--element generic|connectors]``.
 Builds with :func:`trainsim3d.mbs.build_consist` three loaded C80 (33 vehicle bodies: per
 wagon a car body, 2 bolsters, 4 side frames, 4 wheelsets), 24 wheel-rail contacts (LM on CHN60
 1:40, contact table with yaw, Shen-Hedrick-Elkins creep, compiled kernel), the track masses
@@ -8,12 +9,28 @@ of the ``zhai_ballasted`` support under each wheel, neighbours joined by the pla
 longitudinal spring-dampers, the speed held by the PI controller, in the circular part of the
 R 300 m curve at 60 km/h; runs the settle and the run and prints bodies, contacts, step,
 integrator, wall seconds per simulated second (settle included: it costs the same per step)
-and the share of wall time inside the contact elements' user functions (timed around each
-call). ``--fast`` loads Exudyn's build without range checks (``sys.exudynFast``).
+and the share of CPU time inside the contact elements' user functions (timed around each
+call with ``process_time``). ``--element`` chooses how the contacts enter Exudyn
+(:data:`trainsim3d.mbs.wheel_rail.ELEMENTS`: one generic element with a compiled Jacobian,
+the default, or the per-wheelset / per-wheel connectors). ``--fast`` loads Exudyn's build without range checks (``sys.exudynFast``).
 
 Target (issue 10): at most 2 s of wall time per simulated second on one core, aim 1 s. The
 machine is shared by several engineers: timings are inflated by their load; the load average
 is printed with the result.
+
+Measured 2026-12-22, contact elements, CPU s per simulated second at load averages 14-17
+(runs interleaved; the first run after an edit of the contact module compiles and is left out):
+
+| support        | bodies | connectors  | generic | Newton it./step | Jacobians/step | calls/step |
+|----------------|--------|-------------|---------|-----------------|----------------|------------|
+| rigid          | 33     | 3.29, 3.22  | 2.59    | 2.76            | 0.031          | 50 -> 3.8  |
+| zhai_ballasted | 105    | 8.80, 8.08  | 6.34    | 3.16            | 0.082          | 149 -> 4.2 |
+
+At load 9-11 an hour earlier: rigid generic 2.29-2.96, connectors 2.48-3.20. On a quiet
+machine the connectors took 2.11 (below); the generic element's 20 % less would put it near
+1.7 (not measured quiet). Where the rest goes: see the module docstring of
+trainsim3d.mbs.wheel_rail (Exudyn's other connectors about 40 %, Python pre-step hooks about
+24 %, the contact element 6-8 %).
 
 Measured 2026-12-21 on the shared 2-core machine at load averages 5-7 (other engineers' test
 suites), ``main`` at d32857c and this version run one after the other, CPU seconds per
@@ -113,8 +130,8 @@ def main() -> int:
         ("wall per simulated second", f"{wall / simulated:.2f} s (limit 2, target 1)"),
         ("CPU per simulated second", f"{cpu / simulated:.2f} s (this process; the wall time "
          "above includes waiting for a core on a loaded machine)"),
-        ("share in contact user functions", f"{in_contact / wall:.0%} of wall ({calls} calls, "
-         f"{1e6 * in_contact / max(calls, 1):.1f} us each)"),
+        ("share in contact user functions", f"{in_contact / cpu:.0%} of CPU ({calls} calls, "
+         f"{1e6 * in_contact / max(calls, 1):.1f} us CPU each)"),
         ("Newton iterations per step", f"{stats['newton_iterations'] / steps:.2f}"),
         ("Jacobian updates per step", f"{stats['jacobians'] / steps:.3f} "
          f"({stats['jacobians']} in {stats['steps']} steps)"),

@@ -1,6 +1,7 @@
 """Cost of the 3-D window with couplers and brake shoes against the same window with joins.
 
-Run: ``.venv/bin/python benchmarks/bench_mbs_train.py [--duration S] [--settle S]``.
+Run: ``.venv/bin/python benchmarks/bench_mbs_train.py [--duration S] [--settle S]
+[--element generic|connectors]``.
 Three loaded C80 in the circular part of the R 300 m curve at 60 km/h on rigid track, 24
 wheel-rail contacts (as ``bench_mbs.py``), in two variants run one after the other:
 
@@ -22,6 +23,10 @@ other at load 5-6; wall times 1.05-2 times the CPU times):
 | joins            | 5.33         | 2.51 |
 | couplers + shoes | 8.78         | 5.18 |
 
+Measured 2026-12-22 at load 16 (contact elements, ``--element``): joins 2.67 with the
+connectors, 2.21 with the generic element; couplers + shoes 5.51 and 4.63 (Newton 2.76
+iterations per step either way).
+
 Not met: the window with couplers and shoes costs about twice the window with joins, itself
 at the limit. The suspension and the shoes' elements are compiled (symbolic user functions);
 what is left of the difference: the shoes' pre-step update (per wheelset, four output reads
@@ -36,7 +41,7 @@ import sys
 import time
 
 
-def _run(variant: str, settle_s: float, duration_s: float) -> dict[str, str]:
+def _run(variant: str, settle_s: float, duration_s: float, element: str) -> dict[str, str]:
     from trainsim3d.longitudinal.model import build_connections
     from trainsim3d.mbs import ConsistVehicle, build_consist
     from trainsim3d.mbs.brake_shoe import BrakeSignal, ShoeBrake
@@ -63,7 +68,7 @@ def _run(variant: str, settle_s: float, duration_s: float) -> dict[str, str]:
                                                 filling_curve=b.filling_curve))] * 3)
     t0 = time.perf_counter()
     consist = build_consist([vehicle] * 3, route, settings=settings, start_s_m=3310.0,
-                            speed_mps=60.0 / 3.6, **extra)
+                            speed_mps=60.0 / 3.6, contact_element=element, **extra)
     built = time.perf_counter() - t0
     t1, c1 = time.perf_counter(), time.process_time()
     h = consist.run(duration_s, output_interval_s=0.01)
@@ -71,7 +76,7 @@ def _run(variant: str, settle_s: float, duration_s: float) -> dict[str, str]:
     simulated = settle_s + duration_s
     stats = consist.model.solver_statistics()
     steps = max(stats["steps"], 1)
-    row = {"variant": variant, "bodies": str(consist.n_bodies),
+    row = {"variant": variant, "contact element": element, "bodies": str(consist.n_bodies),
            "contacts": str(consist.n_contacts),
            "step, integrator": f"{settings.step_s:g} s gen-alpha",
            "build s": f"{built:.1f}",
@@ -92,10 +97,12 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=1.0, help="simulated s after settle")
     parser.add_argument("--settle", type=float, default=0.5, help="settle s")
     parser.add_argument("--fast", action="store_true", help="Exudyn without range checks")
+    parser.add_argument("--element", default="generic",
+                        help="contact element: generic | connectors (trainsim3d.mbs.wheel_rail)")
     args = parser.parse_args()
     if args.fast:
         sys.exudynFast = True
-    rows = [_run(v, args.settle, args.duration) for v in ("joins", "couplers + shoes")]
+    rows = [_run(v, args.settle, args.duration, args.element) for v in ("joins", "couplers + shoes")]
     keys = list(dict.fromkeys(k for r in rows for k in r))
     width = max(len(k) for k in keys)
     for key in keys:

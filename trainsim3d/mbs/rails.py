@@ -222,8 +222,13 @@ class WheelsetSeat:
     _irregularity: dict = field(repr=False)
     _contact_nodes: dict = field(repr=False)
     track_bodies: tuple[BodyHandle, ...] = ()
+    _anchor_used: list = field(default_factory=lambda: [True], repr=False)
 
     def rail_marker(self, side: str) -> int:
+        """The marker a wheel's contact element attaches to (on rigid track the anchor, which
+        is then re-placed every step; an element that reads the anchor frames directly, such
+        as the generic contact element, leaves it alone and saves that Exudyn call)."""
+        self._anchor_used[self.slot] = True
         return self._rail_markers[side]
 
     def irregularity(self, side: str) -> np.ndarray:
@@ -272,6 +277,7 @@ class Rails:
         self._nodes: list[int] = []
         self._refs: list[np.ndarray] = []
         self._anchors: list[int] = []
+        self._anchor_used: list[bool] = []
         self._seats: list[WheelsetSeat] = []
         self._s = np.zeros(0)
         self._origin = np.zeros((0, 3))
@@ -309,8 +315,11 @@ class Rails:
         if not isinstance(self.support, RigidTrack):
             for side in SIDES:
                 irr[side][4] = float(speed @ rot[:, 0])
+        # the anchor's marker is re-placed each step only if something is attached to it
+        self._anchor_used.append(not isinstance(self.support, RigidTrack))
         seat = WheelsetSeat(slot=slot, _rail_markers=markers, _irregularity=irr,
-                            _contact_nodes=nodes, track_bodies=tuple(bodies))
+                            _contact_nodes=nodes, track_bodies=tuple(bodies),
+                            _anchor_used=self._anchor_used)
         mbs = self.model.mbs
         node = wheelset.body._node
         self._wheelsets.append(wheelset)
@@ -463,7 +472,8 @@ class Rails:
                               "derailed")
         mbs = self.model.mbs
         for k, marker in enumerate(self._anchors):
-            mbs.SetMarkerParameter(marker, "localHT", ht[k])
+            if self._anchor_used[k]:
+                mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
         if rigid:

@@ -1,15 +1,26 @@
-"""Wheel-rail contact element: one Exudyn connector per wheel, evaluated inside the implicit solve.
+"""Wheel-rail contact element: the contact forces of every wheel, evaluated inside the implicit solve.
 
-Each wheel is an ``ObjectConnectorRigidBodySpringDamper`` between its rail marker (a ground
-anchor following the track, or the rail mass of :mod:`trainsim3d.mbs.rails`) and the wheelset
-centre, whose user function computes the whole contact force and moment of that wheel with a
-compiled (numba) kernel; on rigid track both wheels of a wheelset share one connector, and its
-user function makes one compiled call for both (:func:`_wheels_kernel`: measured on a loaded
-machine, 22 -> 14 us per connector call, the dispatch of the kernel's 21 arguments having cost
-about as much as the kernel). The force is evaluated at every Newton iteration, and Exudyn
-differentiates the connector numerically when it updates its (modified-Newton) Jacobian
-(measured: about 13 extra calls per update), so normal contact, flange contact and creep all sit
-inside the generalized-alpha solve (the explicit alternative below is unstable, this is not).
+Two ways into Exudyn, the same law and kinematics (:data:`ELEMENTS`, chosen by
+:func:`add_wheel_rails`; tests/unit/mbs/test_wheel_rail_generic.py checks that they agree):
+
+* ``generic`` (the default of consists): all wheelsets of one contact table in one
+  ``ObjectGenericODE2`` (on track masses with every wheel's contact track mass as a further
+  node). Its force function computes every wheel from the element's coordinates with one
+  compiled call (the connector's kinematics redone in :func:`_wheelset_block` /
+  :func:`_mass_wheel`); its Jacobian function returns forward differences of each wheelset's
+  (each wheel's) block, computed in compiled code, positions and velocities, rotations as
+  body-frame (Lie-group) increments. One Python call per Newton iteration and one per Jacobian
+  for the whole model, instead of one per connector and 13-25 per connector and Jacobian.
+* ``connectors`` (the reference path, :func:`add_wheel_rail`): each wheel an
+  ``ObjectConnectorRigidBodySpringDamper`` between its rail marker (a ground anchor following
+  the track, or the rail mass of :mod:`trainsim3d.mbs.rails`) and the wheelset centre, whose
+  user function computes the whole contact force and moment of that wheel with the compiled
+  kernel; on rigid track both wheels of a wheelset share one connector (:func:`_wheels_kernel`:
+  measured on a loaded machine, 22 -> 14 us per connector call). Exudyn differentiates the
+  connectors numerically when it updates its (modified-Newton) Jacobian.
+
+Either way normal contact, flange contact and creep all sit inside the generalized-alpha solve
+(the explicit alternative below is unstable).
 
 Kinematics (track frame ``t`` forward, ``l`` left, ``u`` up, right-handed; the connector's joint
 axes are ``(u, t, l)`` so that the spin axis is the joint's free ``z`` axis). From the relative
@@ -45,40 +56,54 @@ centre relative to the rail marker, with the rail's irregularity ``(dl, du)`` at
 Outputs per wheel: ``Q`` and ``Y`` are the components of ``F`` along ``u`` and ``l`` (the
 track frame at the wheel: rail force on the wheel, up and left positive).
 
-How contact forces get into Exudyn: measured on 12 free wheelsets (24 contacts, 100 kN per
-axle, 20 m/s, tangent, LM/CHN60), generalized-alpha at 5e-4 s, one thread, exudyn 1.13.6,
-``benchmarks/bench_mbs_contact.py`` on 2026-12-15 with the 2-core machine loaded by other
-users (load average 4-6): wall times are inflated two- to threefold, CPU times are the
-figures to compare (two runs agreed within 20 %). "calls" = user-function calls per connector
-(or per generic element) per step; "contact" = share of wall time in those calls.
+Measured alternatives, the whole model: three loaded C80 on the R 300 m curve at 60 km/h
+(33 vehicle bodies, 24 contacts, LM/CHN60 1:40, Shen-Hedrick-Elkins; generalized-alpha 5e-4
+s, EigenSparse, one thread, exudyn 1.13.6; 0.5 s settle + 1 s), ``benchmarks/bench_mbs.py``
+and ``bench_mbs_train.py`` on 2026-12-22 at load averages 10-17 on the 2-core machine (other
+engineers' test suites; every figure is inflated by that load, compare within a column pair,
+runs interleaved). CPU s per simulated second; "calls" = contact user-function calls per step
+(all elements); "in contact" = CPU time inside those calls:
 
-=============================================  ======  =====  =======  =======  =====  =======
-alternative                                    bodies  conn.  CPU s/s  wall s/s calls  contact
-=============================================  ======  =====  =======  =======  =====  =======
-implicit, one connector per wheelset, rigid        12     12    0.72     1.80    3.27     43 %
-implicit, one connector per wheel, rigid           12     24    0.74     1.88    2.85     31 %
-explicit (one pre-step evaluation, held), rigid    12     12    0.81*    2.05    1.00      0 %
-implicit generic ODE2, all 24 contacts, rigid      12      1    0.67     2.04    2.70
-implicit per wheel, ``moving_rail_mass``           60     24    2.19     4.62    5.39     27 %
-implicit per wheel, ``zhai_ballasted``             84     24    2.92     7.03    5.83     17 %
-explicit per wheel, ``zhai_ballasted``             84     24   diverged at 0.0055 s
-=============================================  ======  =====  =======  =======  =====  =======
+==================================  ==========================  ==========================
+model                               ``connectors``              ``generic``
+==================================  ==========================  ==========================
+rigid track (33 bodies)             3.29, 3.22 (50 calls,       2.59 (3.8 calls,
+                                    4.5-4.8 us each)            58-72 us each for 24 wheels)
+``zhai_ballasted`` (105 bodies)     8.80, 8.08 (149 calls)      6.34 (4.2 calls)
+rigid, plain joins (train bench)    2.67                        2.21
+rigid, 3-D couplers + brake shoes   5.51                        4.63
+==================================  ==========================  ==========================
 
-Accuracy (largest lateral difference over 1 s of a free wheelset with a 2 mm start offset
-from the connector element at 1e-4 s): implicit connectors and generic ODE2 1.5 um (y after
-1 s -1.1083 mm for both, -1.1098 at 1e-4 s); explicit (*) is unstable: the lateral contact
-stiffness lagging one step let the lateral mode grow until the wheelset left the table at
-0.064 s. Chosen: implicit connectors, one per wheelset on rigid track and one per wheel on
-track masses; the generic ODE2 element (same kernel, benchmark only) costs the same and would
-need a collective handle of all wheelsets. Not measured: a built-in connector whose stiffness
-is updated in the pre-step with creep explicit (with a user function the connector's stiffness
-and damping matrices only reach the function as arguments: Newton's iterations were the same
-for 0, 2e8 and 1.1e9 N/m). Track masses cost more through more Newton iterations (5-6 calls
-per step) and their stiff links; a Jacobian update every step (Exudyn's
-``modifiedNewtonJacUpdatePerStep``) made it worse (16 calls per step on rigid track) or failed.
-Against the issue's budget (whole three-wagon model at most 2 s per simulated second, aim 1):
-rigid track fits (0.7 for the contacts plus about 0.13 for the wagons' springs), track masses
-do not yet (2.2-2.9 for the contacts and track alone).
+Newton iterations (2.76 rigid, 3.16 on track masses) and Jacobian updates (0.031, 0.082 per
+step) are the same for both: the compiled Jacobian is the one Exudyn computes (with rotations
+perturbed additively instead of as Lie-group increments it took 3.12 iterations per step on
+rigid track). Results agree to 1e-7 (test). Where the time goes on rigid track with the
+generic element (py-spy samples, native frames, same model): Exudyn's residual of the other
+connectors (suspension, wedges, centre plates: their kinematics and symbolic user functions)
+about 40 %, the Python pre-step hooks about 24 % (rails 7 %, speed controller 6 %, samplers
+5 %, settle dampers 4 %), Exudyn's Jacobians 8 %, the contact element 6-8 %; in a loop the
+element's force call costs 34 us for 24 wheels (1.4 us a wheel) and its Jacobian 0.43 ms.
+
+Track masses under a whole wagon (the first wheel-rail contact, issue 10): with the per-wheel
+connectors Newton fails within 15 steps of the start (1 loaded C70 on the tangent before the
+R 500 m curve at 60 km/h: at 0.007 s, 38 iterations); the generic element runs it (and 3
+C70) through. Dropping the velocity part of the generic element's Jacobian (``f_v = 0``)
+reproduces the failure (0.0075 s), perturbing rotations additively does not (it runs, with
+8659 instead of 8304 iterations in 3000 steps): the creep forces' velocity derivative
+``~f11 / V`` (about 7e5 N s/m at 16.7 m/s) against a rail mass of 36 kg outweighs its inertia
+in the Newton matrix (``c gamma / (beta h)`` about 2.6e9 against ``m / (beta h^2)`` about
+6e8), and the connectors' Jacobian evidently under-represents it. Not fixed: a wagon on track
+masses starting at rest (below ``min_rolling_speed_mps`` the creep law is a steep saturating
+damper): Newton fails at 0.0105 s with either element.
+
+Earlier measurements on 12 free wheelsets (24 contacts, 100 kN per axle, 20 m/s, tangent,
+``benchmarks/bench_mbs_contact.py``, 2026-12-15, load 4-6; connector rows only, the generic
+element there had Exudyn's numerical Jacobian): one connector per wheelset 0.72 CPU s/s, per
+wheel 0.74, an explicit pre-step evaluation held over the step 0.81 but unstable (the lateral
+contact stiffness lagging one step let a free wheelset's lateral mode grow until it left the
+table at 0.064 s), per wheel on ``moving_rail_mass`` 2.19 and on ``zhai_ballasted`` 2.92
+(explicit diverged at 0.0055 s); a Jacobian update every step (Exudyn's
+``modifiedNewtonJacUpdatePerStep``) made it worse (16 calls per step) or failed.
 
 References
 ----------
