@@ -91,3 +91,27 @@ def test_same_motion(fine_table, support):
             elif key.endswith(("_Q_kN", "_Y_kN")):
                 assert b[key] == pytest.approx(a[key], rel=1e-4, abs=1e-3), key
     assert np.isfinite([v for row in results[1] for v in row.values()]).all()
+
+
+def test_whole_wagon_on_track_masses_passes_the_first_contact():
+    """A loaded C70 on zhai_ballasted track, moving at 60 km/h on the tangent before the R 500 m
+    curve: with the per-wheel connectors Newton failed within the first 15 steps (0.007 s,
+    measured; their Jacobian lacks the creep forces' velocity derivative, which outweighs a
+    36 kg rail mass's inertia). The generic element's Jacobian has it: 0.05 s (100 steps, past
+    the first contact of every wheel and the first few contact bounces) run through, and every
+    wheel carries load (the wagon has landed on its rails, not bounced off them)."""
+    from trainsim3d.mbs import ConsistVehicle, build_consist
+    from trainsim3d.params.mbs import load_mbs_wagon
+    from trainsim3d.params.track3d import track3d_from_table
+    from trainsim3d.params.vehicles import load_vehicle
+
+    settings = track3d_from_table({"track_model": "zhai_ballasted", "settle_s": 0.04,
+                                   "output_interval_s": 0.01}, where="test [track3d]")
+    wagon = ConsistVehicle(name="c70", wagon=load_mbs_wagon("c70"),
+                           length_m=load_vehicle("c70").length_m)
+    consist = build_consist([wagon], load_route("curve_r500"), settings=settings,
+                            start_s_m=250.0, speed_mps=60.0 / 3.6)
+    histories = consist.run(0.01, output_interval_s=0.01)
+    q_kn = [histories[f"v1_ws{w}_{side}_Q_kN"][-1] for w in range(1, 5)
+            for side in ("left", "right")]
+    assert np.isfinite(q_kn).all() and min(q_kn) > 10.0, q_kn
