@@ -1,7 +1,7 @@
 """Cost of a 3-D window: three loaded C80 on the R 300 m curve, with contact and track masses.
 
 Run: ``.venv/bin/python benchmarks/bench_mbs.py [--fast] [--duration S] [--support NAME]
-[--element generic|connectors]``.
+[--element generic|connectors|all]``.
 Builds with :func:`trainsim3d.mbs.build_consist` three loaded C80 (33 vehicle bodies: per
 wagon a car body, 2 bolsters, 4 side frames, 4 wheelsets), 24 wheel-rail contacts (LM on CHN60
 1:40, contact table with yaw, Shen-Hedrick-Elkins creep, compiled kernel), the track masses
@@ -64,9 +64,8 @@ their expression trees re-evaluate shared sub-expressions such as the centre pla
 force), the Python pre-step hooks (about a quarter: rails, settle dampers, speed controller,
 samplers), the rest Exudyn's own residual and Jacobian work. On zhai_ballasted the 24
 per-wheel contact connectors between two bodies cost 25 calls per Jacobian each, and Jacobians
-are 2.6 times as frequent. Next levers, not done: the contact as one generic ODE2 element per
-wheelset (no connector argument conversion, 37 instead of 50 calls per Jacobian on track
-masses), shorter symbolic trees, fewer Python hooks.
+are 2.6 times as frequent. Next levers then: the contact as one generic ODE2 element (done
+2026-12-22, table at the top), shorter symbolic trees, fewer Python hooks (not done).
 """
 
 from __future__ import annotations
@@ -85,10 +84,25 @@ def main() -> int:
     parser.add_argument("--support", default="zhai_ballasted", help="track support model")
     parser.add_argument("--wagons", type=int, default=3)
     parser.add_argument("--element", default="generic",
-                        help="contact element on rigid track: generic | connectors")
+                        help="contact element: generic | connectors | all (one run each, then "
+                             "a table of the alternatives)")
     args = parser.parse_args()
     if args.fast:
         sys.exudynFast = True
+    from trainsim3d.mbs.wheel_rail import ELEMENTS
+
+    elements = ELEMENTS if args.element == "all" else (args.element,)
+    table = [_run(args, element) for element in elements]
+    if len(table) > 1:
+        keys = list(table[0])
+        width = max(len(k) for k in keys)
+        print("\nalternatives (same model, run one after the other):")
+        for key in keys:
+            print(f"{key:<{width}}  " + "  ".join(f"{row[key]:>12}" for row in table))
+    return 0
+
+
+def _run(args, element: str) -> dict[str, str]:
     from trainsim3d.mbs import ConsistVehicle, build_consist
     from trainsim3d.params.mbs import load_mbs_wagon
     from trainsim3d.params.track3d import track3d_from_table
@@ -102,7 +116,7 @@ def main() -> int:
                              length_m=load_vehicle("c80").length_m)
     t0 = time.perf_counter()
     consist = build_consist([vehicle] * args.wagons, route, settings=settings, start_s_m=3300.0,
-                            speed_mps=60.0 / 3.6, contact_element=args.element)
+                            speed_mps=60.0 / 3.6, contact_element=element)
     built = time.perf_counter() - t0
     contact_time = consist.time_contacts()
     simulated = args.settle + args.duration
@@ -121,7 +135,7 @@ def main() -> int:
         ("bodies (vehicle / all)", f"{vehicle_bodies} / {consist.n_bodies}"),
         ("wheel-rail contacts", f"{consist.n_contacts} ({settings.creep_law}, LM/CHN60 1:40)"),
         ("track support", args.support),
-        ("contact element", args.element),
+        ("contact element", element),
         ("step", f"{settings.step_s:g} s, fixed"),
         ("integrator", "generalized-alpha (rho_inf 0.8), EigenSparse, 1 thread"
          + (", exudynFast" if args.fast else "")),
@@ -141,7 +155,16 @@ def main() -> int:
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         print(f"{key:<{width}}  {value}")
-    return 0
+    print()
+    lead = "v1_ws1_left_Q_kN"
+    return {"element": element, "CPU s/s": f"{cpu / simulated:.2f}",
+            "wall s/s": f"{wall / simulated:.2f}",
+            "calls/step": f"{calls / steps:.1f}",
+            "contact CPU": f"{in_contact / cpu:.0%}",
+            "Newton it./step": f"{stats['newton_iterations'] / steps:.2f}",
+            "Jacobians/step": f"{stats['jacobians'] / steps:.3f}",
+            "lead Q kN": f"{histories[lead][-1]:.3f}",
+            "load avg": f"{os.getloadavg()[0]:.1f}"}
 
 
 if __name__ == "__main__":
