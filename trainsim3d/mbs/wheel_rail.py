@@ -92,9 +92,11 @@ reproduces the failure (0.0075 s), perturbing rotations additively does not (it 
 8659 instead of 8304 iterations in 3000 steps): the creep forces' velocity derivative
 ``~f11 / V`` (about 7e5 N s/m at 16.7 m/s) against a rail mass of 36 kg outweighs its inertia
 in the Newton matrix (``c gamma / (beta h)`` about 2.6e9 against ``m / (beta h^2)`` about
-6e8), and the connectors' Jacobian evidently under-represents it. Not fixed: a wagon on track
-masses starting at rest (below ``min_rolling_speed_mps`` the creep law is a steep saturating
-damper): Newton fails at 0.0105 s with either element.
+6e8), and the connectors' Jacobian evidently under-represents it. Not fixed: a wagon built at rest
+(speed 0) fails within 0.01 s with either element, on rigid track as on track masses (1 C80:
+rigid 0.0085 s for both elements; zhai_ballasted 0.0105 s generic, 0.007 s connectors), the
+same with ``min_rolling_speed_mps`` 2 or without the normal damping: not the contact's
+low-speed creep; not investigated further.
 
 Earlier measurements on 12 free wheelsets (24 contacts, 100 kN per axle, 20 m/s, tangent,
 ``benchmarks/bench_mbs_contact.py``, 2026-12-15, load 4-6; connector rows only, the generic
