@@ -611,9 +611,12 @@ FD_RELATIVE_EPSILON = 1e-7
 FD_MINIMUM_COORDINATE = 1e-2
 """Finite-difference steps of the generic element's Jacobian, ``eps = 1e-7 max(1e-2, |x|)``:
 Exudyn's defaults for its own numerical differentiation (``numericalDifferentiation.
-relativeEpsilon``, ``minimumCoordinateSize``), so the Jacobian is the one Exudyn would compute
-for the connectors, by forward differences."""
+relativeEpsilon``, ``minimumCoordinateSize``), forward differences."""
 ROTATION_INCREMENTS = True
+"""Perturb rotations as body-frame increments ``R exp(eps e_i)`` (the Lie-group integrator's
+unknowns) rather than additively on the rotation vector. Compile-time constant of the kernels;
+measured on three C80 on rigid track: 2.76 Newton iterations per step with increments (as
+with Exudyn's connectors), 3.12 additively (module docstring)."""
 
 
 @numba.njit(cache=True)
