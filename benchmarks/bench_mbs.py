@@ -1,6 +1,7 @@
 """Cost of a 3-D window: three loaded C80 on the R 300 m curve, with contact and track masses.
 
-Run: ``.venv/bin/python benchmarks/bench_mbs.py [--fast] [--duration S] [--support NAME]``.
+Run: ``.venv/bin/python benchmarks/bench_mbs.py [--fast] [--duration S] [--support NAME]
+[--element generic|connectors|all]``.
 Builds with :func:`trainsim3d.mbs.build_consist` three loaded C80 (33 vehicle bodies: per
 wagon a car body, 2 bolsters, 4 side frames, 4 wheelsets), 24 wheel-rail contacts (LM on CHN60
 1:40, contact table with yaw, Shen-Hedrick-Elkins creep, compiled kernel), the track masses
@@ -8,12 +9,28 @@ of the ``zhai_ballasted`` support under each wheel, neighbours joined by the pla
 longitudinal spring-dampers, the speed held by the PI controller, in the circular part of the
 R 300 m curve at 60 km/h; runs the settle and the run and prints bodies, contacts, step,
 integrator, wall seconds per simulated second (settle included: it costs the same per step)
-and the share of wall time inside the contact elements' user functions (timed around each
-call). ``--fast`` loads Exudyn's build without range checks (``sys.exudynFast``).
+and the share of CPU time inside the contact elements' user functions (timed around each
+call with ``process_time``). ``--element`` chooses how the contacts enter Exudyn
+(:data:`trainsim3d.mbs.wheel_rail.ELEMENTS`: one generic element with a compiled Jacobian,
+the default, or the per-wheelset / per-wheel connectors). ``--fast`` loads Exudyn's build without range checks (``sys.exudynFast``).
 
 Target (issue 10): at most 2 s of wall time per simulated second on one core, aim 1 s. The
 machine is shared by several engineers: timings are inflated by their load; the load average
 is printed with the result.
+
+Measured 2026-12-22, contact elements, CPU s per simulated second at load averages 14-17
+(runs interleaved; the first run after an edit of the contact module compiles and is left out):
+
+| support        | bodies | connectors  | generic | Newton it./step | Jacobians/step | calls/step |
+|----------------|--------|-------------|---------|-----------------|----------------|------------|
+| rigid          | 33     | 3.29, 3.22  | 2.59    | 2.76            | 0.031          | 50 -> 3.8  |
+| zhai_ballasted | 105    | 8.80, 8.08  | 6.34    | 3.16            | 0.082          | 149 -> 4.2 |
+
+At load 9-11 an hour earlier: rigid generic 2.29-2.96, connectors 2.48-3.20. On a quiet
+machine the connectors took 2.11 (below); the generic element's 20 % less would put it near
+1.7 (not measured quiet). Where the rest goes: see the module docstring of
+trainsim3d.mbs.wheel_rail (Exudyn's other connectors about 40 %, Python pre-step hooks about
+24 %, the contact element 6-8 %).
 
 Measured 2026-12-21 on the shared 2-core machine at load averages 5-7 (other engineers' test
 suites), ``main`` at d32857c and this version run one after the other, CPU seconds per
@@ -47,9 +64,8 @@ their expression trees re-evaluate shared sub-expressions such as the centre pla
 force), the Python pre-step hooks (about a quarter: rails, settle dampers, speed controller,
 samplers), the rest Exudyn's own residual and Jacobian work. On zhai_ballasted the 24
 per-wheel contact connectors between two bodies cost 25 calls per Jacobian each, and Jacobians
-are 2.6 times as frequent. Next levers, not done: the contact as one generic ODE2 element per
-wheelset (no connector argument conversion, 37 instead of 50 calls per Jacobian on track
-masses), shorter symbolic trees, fewer Python hooks.
+are 2.6 times as frequent. Next levers then: the contact as one generic ODE2 element (done
+2026-12-22, table at the top), shorter symbolic trees, fewer Python hooks (not done).
 """
 
 from __future__ import annotations
@@ -67,9 +83,26 @@ def main() -> int:
     parser.add_argument("--settle", type=float, default=0.5, help="settle s")
     parser.add_argument("--support", default="zhai_ballasted", help="track support model")
     parser.add_argument("--wagons", type=int, default=3)
+    parser.add_argument("--element", default="generic",
+                        help="contact element: generic | connectors | all (one run each, then "
+                             "a table of the alternatives)")
     args = parser.parse_args()
     if args.fast:
         sys.exudynFast = True
+    from trainsim3d.mbs.wheel_rail import ELEMENTS
+
+    elements = ELEMENTS if args.element == "all" else (args.element,)
+    table = [_run(args, element) for element in elements]
+    if len(table) > 1:
+        keys = list(table[0])
+        width = max(len(k) for k in keys)
+        print("\nalternatives (same model, run one after the other):")
+        for key in keys:
+            print(f"{key:<{width}}  " + "  ".join(f"{row[key]:>12}" for row in table))
+    return 0
+
+
+def _run(args, element: str) -> dict[str, str]:
     from trainsim3d.mbs import ConsistVehicle, build_consist
     from trainsim3d.params.mbs import load_mbs_wagon
     from trainsim3d.params.track3d import track3d_from_table
@@ -83,7 +116,7 @@ def main() -> int:
                              length_m=load_vehicle("c80").length_m)
     t0 = time.perf_counter()
     consist = build_consist([vehicle] * args.wagons, route, settings=settings, start_s_m=3300.0,
-                            speed_mps=60.0 / 3.6)
+                            speed_mps=60.0 / 3.6, contact_element=element)
     built = time.perf_counter() - t0
     contact_time = consist.time_contacts()
     simulated = args.settle + args.duration
@@ -102,6 +135,7 @@ def main() -> int:
         ("bodies (vehicle / all)", f"{vehicle_bodies} / {consist.n_bodies}"),
         ("wheel-rail contacts", f"{consist.n_contacts} ({settings.creep_law}, LM/CHN60 1:40)"),
         ("track support", args.support),
+        ("contact element", element),
         ("step", f"{settings.step_s:g} s, fixed"),
         ("integrator", "generalized-alpha (rho_inf 0.8), EigenSparse, 1 thread"
          + (", exudynFast" if args.fast else "")),
@@ -110,8 +144,8 @@ def main() -> int:
         ("wall per simulated second", f"{wall / simulated:.2f} s (limit 2, target 1)"),
         ("CPU per simulated second", f"{cpu / simulated:.2f} s (this process; the wall time "
          "above includes waiting for a core on a loaded machine)"),
-        ("share in contact user functions", f"{in_contact / wall:.0%} of wall ({calls} calls, "
-         f"{1e6 * in_contact / max(calls, 1):.1f} us each)"),
+        ("share in contact user functions", f"{in_contact / cpu:.0%} of CPU ({calls} calls, "
+         f"{1e6 * in_contact / max(calls, 1):.1f} us CPU each)"),
         ("Newton iterations per step", f"{stats['newton_iterations'] / steps:.2f}"),
         ("Jacobian updates per step", f"{stats['jacobians'] / steps:.3f} "
          f"({stats['jacobians']} in {stats['steps']} steps)"),
@@ -121,7 +155,16 @@ def main() -> int:
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         print(f"{key:<{width}}  {value}")
-    return 0
+    print()
+    lead = "v1_ws1_left_Q_kN"
+    return {"element": element, "CPU s/s": f"{cpu / simulated:.2f}",
+            "wall s/s": f"{wall / simulated:.2f}",
+            "calls/step": f"{calls / steps:.1f}",
+            "contact CPU": f"{in_contact / cpu:.0%}",
+            "Newton it./step": f"{stats['newton_iterations'] / steps:.2f}",
+            "Jacobians/step": f"{stats['jacobians'] / steps:.3f}",
+            "lead Q kN": f"{histories[lead][-1]:.3f}",
+            "load avg": f"{os.getloadavg()[0]:.1f}"}
 
 
 if __name__ == "__main__":

@@ -1,15 +1,26 @@
-"""Wheel-rail contact element: one Exudyn connector per wheel, evaluated inside the implicit solve.
+"""Wheel-rail contact element: the contact forces of every wheel, evaluated inside the implicit solve.
 
-Each wheel is an ``ObjectConnectorRigidBodySpringDamper`` between its rail marker (a ground
-anchor following the track, or the rail mass of :mod:`trainsim3d.mbs.rails`) and the wheelset
-centre, whose user function computes the whole contact force and moment of that wheel with a
-compiled (numba) kernel; on rigid track both wheels of a wheelset share one connector, and its
-user function makes one compiled call for both (:func:`_wheels_kernel`: measured on a loaded
-machine, 22 -> 14 us per connector call, the dispatch of the kernel's 21 arguments having cost
-about as much as the kernel). The force is evaluated at every Newton iteration, and Exudyn
-differentiates the connector numerically when it updates its (modified-Newton) Jacobian
-(measured: about 13 extra calls per update), so normal contact, flange contact and creep all sit
-inside the generalized-alpha solve (the explicit alternative below is unstable, this is not).
+Two ways into Exudyn, the same law and kinematics (:data:`ELEMENTS`, chosen by
+:func:`add_wheel_rails`; tests/unit/mbs/test_wheel_rail_generic.py checks that they agree):
+
+* ``generic`` (the default of consists): all wheelsets of one contact table in one
+  ``ObjectGenericODE2`` (on track masses with every wheel's contact track mass as a further
+  node). Its force function computes every wheel from the element's coordinates with one
+  compiled call (the connector's kinematics redone in :func:`_wheelset_block` /
+  :func:`_mass_wheel`); its Jacobian function returns forward differences of each wheelset's
+  (each wheel's) block, computed in compiled code, positions and velocities, rotations as
+  body-frame (Lie-group) increments. One Python call per Newton iteration and one per Jacobian
+  for the whole model, instead of one per connector and 13-25 per connector and Jacobian.
+* ``connectors`` (the reference path, :func:`add_wheel_rail`): each wheel an
+  ``ObjectConnectorRigidBodySpringDamper`` between its rail marker (a ground anchor following
+  the track, or the rail mass of :mod:`trainsim3d.mbs.rails`) and the wheelset centre, whose
+  user function computes the whole contact force and moment of that wheel with the compiled
+  kernel; on rigid track both wheels of a wheelset share one connector (:func:`_wheels_kernel`:
+  measured on a loaded machine, 22 -> 14 us per connector call). Exudyn differentiates the
+  connectors numerically when it updates its (modified-Newton) Jacobian.
+
+Either way normal contact, flange contact and creep all sit inside the generalized-alpha solve
+(the explicit alternative below is unstable).
 
 Kinematics (track frame ``t`` forward, ``l`` left, ``u`` up, right-handed; the connector's joint
 axes are ``(u, t, l)`` so that the spin axis is the joint's free ``z`` axis). From the relative
@@ -45,40 +56,56 @@ centre relative to the rail marker, with the rail's irregularity ``(dl, du)`` at
 Outputs per wheel: ``Q`` and ``Y`` are the components of ``F`` along ``u`` and ``l`` (the
 track frame at the wheel: rail force on the wheel, up and left positive).
 
-How contact forces get into Exudyn: measured on 12 free wheelsets (24 contacts, 100 kN per
-axle, 20 m/s, tangent, LM/CHN60), generalized-alpha at 5e-4 s, one thread, exudyn 1.13.6,
-``benchmarks/bench_mbs_contact.py`` on 2026-12-15 with the 2-core machine loaded by other
-users (load average 4-6): wall times are inflated two- to threefold, CPU times are the
-figures to compare (two runs agreed within 20 %). "calls" = user-function calls per connector
-(or per generic element) per step; "contact" = share of wall time in those calls.
+Measured alternatives, the whole model: three loaded C80 on the R 300 m curve at 60 km/h
+(33 vehicle bodies, 24 contacts, LM/CHN60 1:40, Shen-Hedrick-Elkins; generalized-alpha 5e-4
+s, EigenSparse, one thread, exudyn 1.13.6; 0.5 s settle + 1 s), ``benchmarks/bench_mbs.py``
+and ``bench_mbs_train.py`` on 2026-12-22 at load averages 10-17 on the 2-core machine (other
+engineers' test suites; every figure is inflated by that load, compare within a column pair,
+runs interleaved). CPU s per simulated second; "calls" = contact user-function calls per step
+(all elements); "in contact" = CPU time inside those calls:
 
-=============================================  ======  =====  =======  =======  =====  =======
-alternative                                    bodies  conn.  CPU s/s  wall s/s calls  contact
-=============================================  ======  =====  =======  =======  =====  =======
-implicit, one connector per wheelset, rigid        12     12    0.72     1.80    3.27     43 %
-implicit, one connector per wheel, rigid           12     24    0.74     1.88    2.85     31 %
-explicit (one pre-step evaluation, held), rigid    12     12    0.81*    2.05    1.00      0 %
-implicit generic ODE2, all 24 contacts, rigid      12      1    0.67     2.04    2.70
-implicit per wheel, ``moving_rail_mass``           60     24    2.19     4.62    5.39     27 %
-implicit per wheel, ``zhai_ballasted``             84     24    2.92     7.03    5.83     17 %
-explicit per wheel, ``zhai_ballasted``             84     24   diverged at 0.0055 s
-=============================================  ======  =====  =======  =======  =====  =======
+==================================  ==========================  ==========================
+model                               ``connectors``              ``generic``
+==================================  ==========================  ==========================
+rigid track (33 bodies)             3.29, 3.22 (50 calls,       2.59 (3.8 calls,
+                                    4.5-4.8 us each)            58-72 us each for 24 wheels)
+``zhai_ballasted`` (105 bodies)     8.80, 8.08 (149 calls)      6.34 (4.2 calls)
+rigid, plain joins (train bench)    2.67                        2.21
+rigid, 3-D couplers + brake shoes   5.51                        4.63
+==================================  ==========================  ==========================
 
-Accuracy (largest lateral difference over 1 s of a free wheelset with a 2 mm start offset
-from the connector element at 1e-4 s): implicit connectors and generic ODE2 1.5 um (y after
-1 s -1.1083 mm for both, -1.1098 at 1e-4 s); explicit (*) is unstable: the lateral contact
-stiffness lagging one step let the lateral mode grow until the wheelset left the table at
-0.064 s. Chosen: implicit connectors, one per wheelset on rigid track and one per wheel on
-track masses; the generic ODE2 element (same kernel, benchmark only) costs the same and would
-need a collective handle of all wheelsets. Not measured: a built-in connector whose stiffness
-is updated in the pre-step with creep explicit (with a user function the connector's stiffness
-and damping matrices only reach the function as arguments: Newton's iterations were the same
-for 0, 2e8 and 1.1e9 N/m). Track masses cost more through more Newton iterations (5-6 calls
-per step) and their stiff links; a Jacobian update every step (Exudyn's
-``modifiedNewtonJacUpdatePerStep``) made it worse (16 calls per step on rigid track) or failed.
-Against the issue's budget (whole three-wagon model at most 2 s per simulated second, aim 1):
-rigid track fits (0.7 for the contacts plus about 0.13 for the wagons' springs), track masses
-do not yet (2.2-2.9 for the contacts and track alone).
+Newton iterations (2.76 rigid, 3.16 on track masses) and Jacobian updates (0.031, 0.082 per
+step) are the same for both: the compiled Jacobian is the one Exudyn computes (with rotations
+perturbed additively instead of as Lie-group increments it took 3.12 iterations per step on
+rigid track). Results agree to 1e-7 (test). Where the time goes on rigid track with the
+generic element (py-spy samples, native frames, same model): Exudyn's residual of the other
+connectors (suspension, wedges, centre plates: their kinematics and symbolic user functions)
+about 40 %, the Python pre-step hooks about 24 % (rails 7 %, speed controller 6 %, samplers
+5 %, settle dampers 4 %), Exudyn's Jacobians 8 %, the contact element 6-8 %; in a loop the
+element's force call costs 34 us for 24 wheels (1.4 us a wheel) and its Jacobian 0.43 ms.
+
+Track masses under a whole wagon (the first wheel-rail contact, issue 10): with the per-wheel
+connectors Newton fails within 15 steps of the start (1 loaded C70 on the tangent before the
+R 500 m curve at 60 km/h: at 0.007 s, 38 iterations); the generic element runs it (and 3
+C70) through. Dropping the velocity part of the generic element's Jacobian (``f_v = 0``)
+reproduces the failure (0.0075 s), perturbing rotations additively does not (it runs, with
+8659 instead of 8304 iterations in 3000 steps): the creep forces' velocity derivative
+``~f11 / V`` (about 7e5 N s/m at 16.7 m/s) against a rail mass of 36 kg outweighs its inertia
+in the Newton matrix (``c gamma / (beta h)`` about 2.6e9 against ``m / (beta h^2)`` about
+6e8), and the connectors' Jacobian evidently under-represents it. Not fixed: a wagon built at rest
+(speed 0) fails within 0.01 s with either element, on rigid track as on track masses (1 C80:
+rigid 0.0085 s for both elements; zhai_ballasted 0.0105 s generic, 0.007 s connectors), the
+same with ``min_rolling_speed_mps`` 2 or without the normal damping: not the contact's
+low-speed creep; not investigated further.
+
+Earlier measurements on 12 free wheelsets (24 contacts, 100 kN per axle, 20 m/s, tangent,
+``benchmarks/bench_mbs_contact.py``, 2026-12-15, load 4-6; connector rows only, the generic
+element there had Exudyn's numerical Jacobian): one connector per wheelset 0.72 CPU s/s, per
+wheel 0.74, an explicit pre-step evaluation held over the step 0.81 but unstable (the lateral
+contact stiffness lagging one step let a free wheelset's lateral mode grow until it left the
+table at 0.064 s), per wheel on ``moving_rail_mass`` 2.19 and on ``zhai_ballasted`` 2.92
+(explicit diverged at 0.0055 s); a Jacobian update every step (Exudyn's
+``modifiedNewtonJacUpdatePerStep``) made it worse (16 calls per step) or failed.
 
 References
 ----------
@@ -413,6 +440,7 @@ class WheelContactHandle:
     side: str
     _connector: int = field(repr=False)
     _call: object = field(repr=False)
+    _group: object = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -565,3 +593,500 @@ def add_wheel_rail(model: MbsModel, wheelset, rails, table: WheelRailTable, *,
     return WheelRailHandle(prefix=f"v{wheelset.vehicle}_ws{wheelset.index}",
                            left=handles["left"], right=handles["right"], _wheelset=wheelset,
                            _rails=rails)
+
+
+# --- all contacts of many wheelsets in one element (rigid track) --------------------------------
+
+ELEMENTS = ("generic", "connectors")
+"""How the contact elements enter Exudyn on rigid track (:func:`add_wheel_rails`):
+``generic`` puts every wheelset of one contact table into one ``ObjectGenericODE2`` whose
+force function evaluates all their wheels in one compiled call and whose Jacobian function
+returns the compiled finite-difference Jacobian of each wheelset's block (one Python call per
+Newton iteration and per Jacobian for the whole group); ``connectors`` is one connector per
+wheelset on rigid track and one per wheel on track masses (:func:`add_wheel_rail`), the
+reference path. On track masses the generic element's nodes are the wheelsets and every wheel's
+contact track mass, and each wheel's Jacobian block couples its wheelset and its track mass."""
+
+FD_RELATIVE_EPSILON = 1e-7
+FD_MINIMUM_COORDINATE = 1e-2
+"""Finite-difference steps of the generic element's Jacobian, ``eps = 1e-7 max(1e-2, |x|)``:
+Exudyn's defaults for its own numerical differentiation (``numericalDifferentiation.
+relativeEpsilon``, ``minimumCoordinateSize``), forward differences."""
+ROTATION_INCREMENTS = True
+"""Perturb rotations as body-frame increments ``R exp(eps e_i)`` (the Lie-group integrator's
+unknowns) rather than additively on the rotation vector. Compile-time constant of the kernels;
+measured on three C80 on rigid track: 2.76 Newton iterations per step with increments (as
+with Exudyn's connectors), 3.12 additively (module docstring)."""
+
+
+@numba.njit(cache=True)
+def _rotation_vector_matrix(r0, r1, r2):  # pragma: no cover - compiled
+    """Rodrigues' formula: the rotation matrix of the rotation vector ``(r0, r1, r2)``."""
+    th2 = r0 * r0 + r1 * r1 + r2 * r2
+    th = math.sqrt(th2)
+    if th < 1e-8:
+        a = 1.0 - th2 / 6.0
+        b = 0.5 - th2 / 24.0
+    else:
+        a = math.sin(th) / th
+        b = (1.0 - math.cos(th)) / th2
+    m = np.empty((3, 3))
+    m[0, 0] = 1.0 - b * (r1 * r1 + r2 * r2)
+    m[1, 1] = 1.0 - b * (r0 * r0 + r2 * r2)
+    m[2, 2] = 1.0 - b * (r0 * r0 + r1 * r1)
+    m[0, 1] = -a * r2 + b * r0 * r1
+    m[1, 0] = a * r2 + b * r0 * r1
+    m[0, 2] = a * r1 + b * r0 * r2
+    m[2, 0] = -a * r1 + b * r0 * r2
+    m[1, 2] = -a * r0 + b * r1 * r2
+    m[2, 1] = a * r0 + b * r1 * r2
+    return m
+
+
+@numba.njit(cache=True)
+def _wheelset_block(k, q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis,
+                    vals, irr, par, ktab, work, diag, f6, drot):  # pragma: no cover - compiled
+    """Generalized force ``f6`` (global force, body-frame moment) of the wheels of wheelset
+    ``k`` from the element coordinates: the connector's kinematics (displacement, Tait-Bryan
+    angles, velocity and angular velocity of the wheelset's joint frame relative to the ground
+    anchor's, in the anchor's joint axes) and :func:`_wheel_kernel` for each wheel. ``drot``
+    is a body-frame rotation increment applied on top (``R exp(drot)``: the Lie-group
+    increment of the node's rotation, for the Jacobian)."""
+    b = 6 * k
+    s = slots[k]
+    rb = _rotation_vector_matrix(refs[k, 3] + q[b + 3], refs[k, 4] + q[b + 4],
+                                 refs[k, 5] + q[b + 5])
+    if drot[0] != 0.0 or drot[1] != 0.0 or drot[2] != 0.0:
+        rb = rb @ _rotation_vector_matrix(drot[0], drot[1], drot[2])
+    jg = frames[s] @ joint
+    dp = np.empty(3)
+    for c in range(3):
+        dp[c] = refs[k, c] + q[b + c] - origins[s, c]
+    d = jg.T @ dp
+    vj = jg.T @ qt[b:b + 3]
+    wj = jg.T @ (rb @ qt[b + 3:b + 6])
+    a = jg.T @ (rb @ joint)
+    yaw = math.atan2(-a[1, 2], a[2, 2])
+    roll = math.asin(min(max(a[0, 2], -1.0), 1.0))
+    total = np.zeros(6)
+    one = np.empty(6)
+    for i in range(sides.size):
+        _wheel_kernel(d[0], d[1], d[2], yaw, roll, vj[0], vj[1], vj[2], wj[0], wj[1], wj[2],
+                      sides[i], y_axis, yaw_axis, vals[i], irr[k, i], par[i], ktab, work[i],
+                      one, diag[k, i])
+        for c in range(6):
+            total[c] -= one[c]
+    force = jg @ total[:3]
+    moment = rb.T @ (jg @ total[3:])
+    for c in range(3):
+        f6[c] = force[c]
+        f6[3 + c] = moment[c]
+
+
+@numba.njit(cache=True)
+def _group_forces(q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis, vals,
+                  irr, par, ktab, work, diag, f):  # pragma: no cover - compiled
+    """The generic element's force vector: :func:`_wheelset_block` for every wheelset."""
+    f6 = np.empty(6)
+    drot = np.zeros(3)
+    for k in range(refs.shape[0]):
+        _wheelset_block(k, q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis,
+                        vals, irr, par, ktab, work, diag, f6, drot)
+        f[6 * k:6 * k + 6] = f6
+
+
+@numba.njit(cache=True)
+def _group_jacobian(q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis, vals,
+                    irr, par, ktab, work, diag, f_q, f_v, jac):  # pragma: no cover - compiled
+    """Jacobian of the element's left-hand side (minus its forces) times ``f_q`` (positions)
+    and ``f_v`` (velocities): forward differences of each wheelset's block, which depends on
+    that wheelset's twelve coordinates only (the off-diagonal blocks are zero). Rotations are
+    perturbed as body-frame increments (``R exp(eps e_i)``, the Lie-group integrator's
+    unknowns), positions and all velocities additively."""
+    jac[:, :] = 0.0
+    f0 = np.empty(6)
+    f1 = np.empty(6)
+    qp = q.copy()
+    vp = qt.copy()
+    zero = np.zeros(3)
+    drot = np.zeros(3)
+    for k in range(refs.shape[0]):
+        b = 6 * k
+        _wheelset_block(k, q, qt, refs, slots, origins, frames, joint, sides, y_axis, yaw_axis,
+                        vals, irr, par, ktab, work, diag, f0, zero)
+        for i in range(6):
+            for level in range(2):
+                x = qp if level == 0 else vp
+                factor = f_q if level == 0 else f_v
+                if factor == 0.0:
+                    continue
+                local = level == 0 and i >= 3 and ROTATION_INCREMENTS
+                x0 = x[b + i]
+                eps = FD_RELATIVE_EPSILON * max(FD_MINIMUM_COORDINATE, 0.0 if local else abs(x0))
+                if local:
+                    drot[i - 3] = eps
+                else:
+                    x[b + i] = x0 + eps
+                _wheelset_block(k, qp, vp, refs, slots, origins, frames, joint, sides, y_axis,
+                                yaw_axis, vals, irr, par, ktab, work, diag, f1, drot)
+                x[b + i] = x0
+                drot[:] = 0.0
+                for r in range(6):
+                    jac[b + r, b + i] -= factor * (f1[r] - f0[r]) / eps
+
+
+@numba.njit(cache=True)
+def _mass_wheel(w, q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr, par,
+                ktab, work, diag, joint, f12, drot_ws, drot_rail):  # pragma: no cover - compiled
+    """Wheel ``w`` between its wheelset and its contact track mass (both element nodes): the
+    connector's kinematics relative to the track mass's joint frame (displacement, Tait-Bryan
+    angles, velocity and angular velocity differences in its axes), :func:`_wheel_kernel`, and
+    the generalized forces ``f12`` on the wheelset (0:6) and the track mass (6:12): global
+    forces, body-frame moments, the track mass taking the opposite force and moment at its
+    centre as the connector applies them. ``drot_*``: body-frame rotation increments (see
+    :func:`_wheelset_block`)."""
+    k = wheel_ws[w]
+    r = wheel_rail[w]
+    i = 0 if sides[w] > 0.0 else 1
+    bk = 6 * k
+    br = 6 * r
+    rk = _rotation_vector_matrix(refs[k, 3] + q[bk + 3], refs[k, 4] + q[bk + 4],
+                                 refs[k, 5] + q[bk + 5])
+    rr = _rotation_vector_matrix(refs[r, 3] + q[br + 3], refs[r, 4] + q[br + 4],
+                                 refs[r, 5] + q[br + 5])
+    if drot_ws[0] != 0.0 or drot_ws[1] != 0.0 or drot_ws[2] != 0.0:
+        rk = rk @ _rotation_vector_matrix(drot_ws[0], drot_ws[1], drot_ws[2])
+    if drot_rail[0] != 0.0 or drot_rail[1] != 0.0 or drot_rail[2] != 0.0:
+        rr = rr @ _rotation_vector_matrix(drot_rail[0], drot_rail[1], drot_rail[2])
+    j0 = rr @ joint
+    dp = np.empty(3)
+    dv = np.empty(3)
+    for c in range(3):
+        dp[c] = refs[k, c] + q[bk + c] - refs[r, c] - q[br + c]
+        dv[c] = qt[bk + c] - qt[br + c]
+    dw = rk @ qt[bk + 3:bk + 6] - rr @ qt[br + 3:br + 6]
+    d = j0.T @ dp
+    vj = j0.T @ dv
+    wj = j0.T @ dw
+    a = j0.T @ (rk @ joint)
+    yaw = math.atan2(-a[1, 2], a[2, 2])
+    roll = math.asin(min(max(a[0, 2], -1.0), 1.0))
+    one = np.empty(6)
+    _wheel_kernel(d[0], d[1], d[2], yaw, roll, vj[0], vj[1], vj[2], wj[0], wj[1], wj[2],
+                  sides[w], y_axis, yaw_axis, vals[i], irr[w], par[i], ktab, work[w], one,
+                  diag[w])
+    force = j0 @ one[:3]  # the value Exudyn adds to the track mass; the wheelset gets minus
+    moment = j0 @ one[3:]
+    mk = rk.T @ moment
+    mr = rr.T @ moment
+    for c in range(3):
+        f12[c] = -force[c]
+        f12[3 + c] = -mk[c]
+        f12[6 + c] = force[c]
+        f12[9 + c] = mr[c]
+
+
+@numba.njit(cache=True)
+def _mass_forces(q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr, par,
+                 ktab, work, diag, joint, f):  # pragma: no cover - compiled
+    """The generic element's force vector on track masses: every wheel's :func:`_mass_wheel`."""
+    f[:] = 0.0
+    f12 = np.empty(12)
+    zero = np.zeros(3)
+    for w in range(sides.size):
+        _mass_wheel(w, q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr,
+                    par, ktab, work, diag, joint, f12, zero, zero)
+        bk = 6 * wheel_ws[w]
+        br = 6 * wheel_rail[w]
+        for c in range(6):
+            f[bk + c] += f12[c]
+            f[br + c] += f12[6 + c]
+
+
+@numba.njit(cache=True)
+def _mass_jacobian(q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr, par,
+                   ktab, work, diag, joint, f_q, f_v, jac):  # pragma: no cover - compiled
+    """Jacobian of the track-mass element's left-hand side (see :func:`_group_jacobian`): per
+    wheel, forward differences over the twelve coordinates (and twelve velocities) of its
+    wheelset and its track mass, added into their rows and columns."""
+    jac[:, :] = 0.0
+    f0 = np.empty(12)
+    f1 = np.empty(12)
+    qp = q.copy()
+    vp = qt.copy()
+    zero = np.zeros(3)
+    d_ws = np.zeros(3)
+    d_rail = np.zeros(3)
+    cols = np.empty(12, dtype=np.int64)
+    for w in range(sides.size):
+        bk = 6 * wheel_ws[w]
+        br = 6 * wheel_rail[w]
+        for c in range(6):
+            cols[c] = bk + c
+            cols[6 + c] = br + c
+        _mass_wheel(w, q, qt, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis, vals, irr,
+                    par, ktab, work, diag, joint, f0, zero, zero)
+        for j in range(12):
+            col = cols[j]
+            rot = (j % 6) >= 3
+            for level in range(2):
+                factor = f_q if level == 0 else f_v
+                if factor == 0.0:
+                    continue
+                x = qp if level == 0 else vp
+                local = level == 0 and rot and ROTATION_INCREMENTS
+                x0 = x[col]
+                eps = FD_RELATIVE_EPSILON * max(FD_MINIMUM_COORDINATE, 0.0 if local else abs(x0))
+                if local:
+                    if j < 6:
+                        d_ws[j - 3] = eps
+                    else:
+                        d_rail[j - 9] = eps
+                else:
+                    x[col] = x0 + eps
+                _mass_wheel(w, qp, vp, refs, wheel_ws, wheel_rail, sides, y_axis, yaw_axis,
+                            vals, irr, par, ktab, work, diag, joint, f1, d_ws, d_rail)
+                x[col] = x0
+                d_ws[:] = 0.0
+                d_rail[:] = 0.0
+                for row in range(12):
+                    jac[cols[row], col] -= factor * (f1[row] - f0[row]) / eps
+
+
+class _ContactGroup:
+    """The wheelsets of one contact table in one generic element (see :data:`ELEMENTS`)."""
+
+    def __init__(self, model: MbsModel, rails, table: WheelRailTable,
+                 settings: WheelRailSettings) -> None:
+        self.model = model
+        self.rails = rails
+        self.table = table
+        self.wheelsets: list = []
+        self.seats: list = []
+        self.sides = np.array([1.0, -1.0])
+        self.vals = _stacked_values(table)
+        self.par = np.stack([settings.parameter_vector(side, table) for side in SIDES_LR])
+        self.ktab = kalker_table(float(table.poisson))
+        self.work = np.zeros((2, 11, 2))
+        self.element = -1
+        self.calls = [0, 0]  # force, Jacobian evaluations
+
+    def add(self, wheelset, seat) -> int:
+        self.wheelsets.append(wheelset)
+        self.seats.append(seat)
+        return len(self.wheelsets) - 1
+
+    def finish(self) -> None:
+        """Create the element (after every wheelset of the group has been added)."""
+        model = self.model
+        n = len(self.wheelsets)
+        self.refs = np.array([model.reference_coordinates(ws.body) for ws in self.wheelsets])
+        self.slots = np.array([seat.slot for seat in self.seats], dtype=np.int64)
+        self.irr = np.zeros((n, 2, 6))
+        self.diag = np.zeros((n, 2, N_DIAG))
+        self.f = np.zeros(6 * n)
+        self.jac = np.zeros((6 * n, 6 * n))
+        self._index = None
+        self._state_of = None
+        self._state_diag = np.zeros_like(self.diag)
+        self._state_f = np.zeros_like(self.f)
+        self.gather()
+        model.add_pre_step(lambda _t_s: self.gather())  # after the rails' own update
+        empty = exu.MatrixContainer()
+        model._assembled = False  # a new object: outputs assemble again before reading
+        self.element = int(model.mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=[ws.body._node for ws in self.wheelsets], massMatrix=empty,
+            stiffnessMatrix=empty, dampingMatrix=empty, forceVector=[0.0] * (6 * n),
+            forceUserFunction=self.force, jacobianUserFunction=self.jacobian,
+            visualization=eii.VObjectGenericODE2(show=False))))
+
+    def gather(self) -> None:
+        """Copy the rails' live irregularity rows of every wheelset (once per step)."""
+        for k, seat in enumerate(self.seats):
+            self.irr[k] = seat.irregularity_rows()
+
+    def _args(self):
+        origins, frames = self.rails.anchors()
+        t = self.table
+        return (self.refs, self.slots, origins, frames, JOINT_ROTATION, self.sides, t.y_m,
+                t.yaw_rad, self.vals, self.irr, self.par, self.ktab, self.work, self.diag)
+
+    def force(self, mbs, t, index, q, q_t):
+        self.calls[0] += 1
+        _group_forces(np.asarray(q), np.asarray(q_t), *self._args(), self.f)
+        return self.f
+
+    def jacobian(self, mbs, t, index, q, q_t, f_q, f_v):
+        self.calls[1] += 1
+        _group_jacobian(np.asarray(q), np.asarray(q_t), *self._args(), float(f_q), float(f_v),
+                        self.jac)
+        return self.jac
+
+    def state(self, k: int, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """Diagnostics of one wheel and the wheelset's generalized force, current state (all
+        wheelsets evaluated once per coordinate read: a sample asks for every wheel)."""
+        q_sys, qt_sys = self.model.step_coordinates()
+        if self._state_of is not q_sys:
+            if self._index is None:
+                self._index = np.concatenate([self.model.node_index(ws.body) + np.arange(6)
+                                              for ws in self.wheelsets])
+            args = list(self._args())
+            args[-1] = self._state_diag
+            _group_forces(q_sys[self._index], qt_sys[self._index], *args, self._state_f)
+            self._state_of = q_sys  # held: its id is not reused while it is compared
+        i = 0 if side == "left" else 1
+        return self._state_diag[k, i].copy(), self._state_f[6 * k:6 * k + 6].copy()
+
+
+class _MassContactGroup(_ContactGroup):
+    """The wheels of one contact table on track masses in one generic element: its nodes are
+    the wheelsets and then each wheel's contact track mass (wheel ``w = 2 k + (0 left, 1
+    right)`` of wheelset ``k`` on node ``n + w``)."""
+
+    def finish(self) -> None:
+        model = self.model
+        n = len(self.wheelsets)
+        rails_bodies = []
+        for seat in self.seats:
+            for side in SIDES_LR:
+                node = seat._contact_nodes[side]
+                rails_bodies.append(next(b for b in seat.track_bodies if b._node == node))
+        bodies = [ws.body for ws in self.wheelsets] + rails_bodies
+        self.bodies = bodies
+        self.refs = np.array([model.reference_coordinates(b) for b in bodies])
+        self.wheel_ws = np.repeat(np.arange(n, dtype=np.int64), 2)
+        self.wheel_rail = n + np.arange(2 * n, dtype=np.int64)
+        self.wheel_sides = np.tile(self.sides, n)
+        self.irr = np.zeros((2 * n, 6))
+        self.diag = np.zeros((2 * n, N_DIAG))
+        self.work = np.zeros((2 * n, 11, 2))
+        size = 6 * len(bodies)
+        self.f = np.zeros(size)
+        self.jac = np.zeros((size, size))
+        self._index = None
+        self._state_of = None
+        self._state_diag = np.zeros_like(self.diag)
+        self._state_f = np.zeros_like(self.f)
+        self.gather()
+        model.add_pre_step(lambda _t_s: self.gather())  # after the rails' own update
+        empty = exu.MatrixContainer()
+        model._assembled = False  # a new object: outputs assemble again before reading
+        self.element = int(model.mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=[b._node for b in bodies], massMatrix=empty, stiffnessMatrix=empty,
+            dampingMatrix=empty, forceVector=[0.0] * size, forceUserFunction=self.force,
+            jacobianUserFunction=self.jacobian, visualization=eii.VObjectGenericODE2(
+                show=False))))
+
+    def gather(self) -> None:
+        for k, seat in enumerate(self.seats):
+            self.irr[2 * k] = seat.irregularity("left")
+            self.irr[2 * k + 1] = seat.irregularity("right")
+
+    def _args(self):
+        t = self.table
+        return (self.refs, self.wheel_ws, self.wheel_rail, self.wheel_sides, t.y_m, t.yaw_rad,
+                self.vals, self.irr, self.par, self.ktab, self.work, self.diag, JOINT_ROTATION)
+
+    def force(self, mbs, t, index, q, q_t):
+        self.calls[0] += 1
+        _mass_forces(np.asarray(q), np.asarray(q_t), *self._args(), self.f)
+        return self.f
+
+    def jacobian(self, mbs, t, index, q, q_t, f_q, f_v):
+        self.calls[1] += 1
+        _mass_jacobian(np.asarray(q), np.asarray(q_t), *self._args(), float(f_q), float(f_v),
+                       self.jac)
+        return self.jac
+
+    def state(self, k: int, side: str) -> tuple[np.ndarray, np.ndarray]:
+        q_sys, qt_sys = self.model.step_coordinates()
+        if self._state_of is not q_sys:
+            if self._index is None:
+                self._index = np.concatenate([self.model.node_index(b) + np.arange(6)
+                                              for b in self.bodies])
+            args = list(self._args())
+            args[-2] = self._state_diag
+            _mass_forces(q_sys[self._index], qt_sys[self._index], *args, self._state_f)
+            self._state_of = q_sys
+        w = 2 * k + (0 if side == "left" else 1)
+        return self._state_diag[w].copy(), self._state_f[6 * k:6 * k + 6].copy()
+
+
+SIDES_LR = ("left", "right")
+
+
+def add_wheel_rails(model: MbsModel, wheelsets, rails, tables, *,
+                    settings: WheelRailSettings | None = None,
+                    element: str = "generic") -> list[WheelRailHandle]:
+    """Add the contact elements of all *wheelsets* (``tables[i]`` the contact table of
+    ``wheelsets[i]``) on *rails*: with ``element="generic"`` one generic element per table
+    (:data:`ELEMENTS`; rigid track or track masses), with ``"connectors"`` (or the explicit
+    coupling) :func:`add_wheel_rail` per wheelset. The same contact law and kinematics either
+    way (tests/unit/mbs/test_wheel_rail_generic.py)."""
+    if element not in ELEMENTS:
+        raise unknown_name_error("wheel-rail element", element, ELEMENTS, where="add_wheel_rails")
+    settings = settings or WheelRailSettings()
+    from trainsim3d.track.support import RigidTrack
+
+    if element == "connectors" or settings.coupling != "implicit":
+        return [add_wheel_rail(model, ws, rails, table, settings=settings)
+                for ws, table in zip(wheelsets, tables)]
+    kind = _ContactGroup if isinstance(rails.support, RigidTrack) else _MassContactGroup
+    groups: dict[int, _ContactGroup] = {}
+    handles = []
+    for ws, table in zip(wheelsets, tables):
+        group = groups.get(id(table))
+        if group is None:
+            group = groups[id(table)] = kind(model, rails, table, settings)
+        seat = rails.attach(ws)
+        k = group.add(ws, seat)
+        wheels = {side: WheelContactHandle(
+            side=side, _connector=-1, _group=group,
+            _call=(lambda mbs, _c, group=group, k=k, side=side: group.state(k, side)))
+            for side in SIDES_LR}
+        step = float(table.y_m[1] - table.y_m[0])
+        rails.set_lateral_limits(ws, -float(table.y_m[-1]) + step, -float(table.y_m[0]) - step)
+        handles.append(WheelRailHandle(prefix=f"v{ws.vehicle}_ws{ws.index}", left=wheels["left"],
+                                       right=wheels["right"], _wheelset=ws, _rails=rails))
+    for group in groups.values():
+        group.finish()
+    return handles
+
+
+def time_contact_elements(model: MbsModel, handles) -> "callable":
+    """Wrap the user functions of the contact elements of *handles* with a timer (benchmarks).
+
+    Returns a function giving ``(calls, CPU seconds)`` spent inside them so far (force and
+    Jacobian evaluations of generic elements, force evaluations of connectors). CPU time, not
+    wall time: on a loaded machine a wall-clock timer counts the waits for a core. The timer
+    adds two ``process_time`` calls per evaluation (about 1 us)."""
+    import time
+
+    calls, spent = [0], [0.0]
+
+    def timed(fn):
+        def wrapper(*args):
+            t0 = time.process_time()
+            out = fn(*args)
+            spent[0] += time.process_time() - t0
+            calls[0] += 1
+            return out
+        return wrapper
+
+    mbs = model.mbs
+    seen = set()
+    for handle in handles:
+        for wheel in (handle.left, handle.right):
+            group = wheel._group
+            if group is not None:
+                if id(group) not in seen:
+                    seen.add(id(group))
+                    for name in ("forceUserFunction", "jacobianUserFunction"):
+                        fn = mbs.GetObjectParameter(group.element, name)["function"]
+                        mbs.SetObjectParameter(group.element, name, timed(fn))
+            elif wheel._connector not in seen:
+                seen.add(wheel._connector)
+                name = "springForceTorqueUserFunction"
+                fn = mbs.GetObjectParameter(wheel._connector, name)["function"]
+                mbs.SetObjectParameter(wheel._connector, name, timed(fn))
+    return lambda: (calls[0], spent[0])
