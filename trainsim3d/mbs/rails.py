@@ -115,7 +115,8 @@ def _follow_step(q, qt, index, refs, lateral_offset, limits, s, samples, origin,
     ``samples = (s0, ds, pos, dpos, tan, lat, up)``), the anchors' transforms ``ht``, and on
     rigid track the frame's yaw rate ``(v . t) kappa(s)`` (``elements`` = start, k0, k1, L of
     the alignment's elements, its own piecewise-linear curvature law) into ``rates``, under
-    track masses their forward speeds ``v . t`` into ``speeds``.
+    track masses their forward speeds ``v . t`` into ``speeds`` and their yaw rates (the
+    frame's, which they follow) into ``rates``.
     """
     n = s.size
     rel_t = np.empty(n)
@@ -141,14 +142,13 @@ def _follow_step(q, qt, index, refs, lateral_offset, limits, s, samples, origin,
             ht[k, i, 1] = frames[k, i, 0]
             ht[k, i, 2] = frames[k, i, 1]
             ht[k, i, 3] = origin[k, i]
-        if rigid:
-            j = np.searchsorted(start, s[k], side="right") - 1
-            j = min(max(j, 0), start.size - 1)
-            kappa = k0[j] + (k1[j] - k0[j]) * ((s[k] - start[j]) / length[j])
-            v_t = (qt[index[k, 0]] * frames[k, 0, 0] + qt[index[k, 1]] * frames[k, 1, 0]
-                   + qt[index[k, 2]] * frames[k, 2, 0])
-            rates[k] = v_t * kappa
-        else:
+        j = np.searchsorted(start, s[k], side="right") - 1
+        j = min(max(j, 0), start.size - 1)
+        kappa = k0[j] + (k1[j] - k0[j]) * ((s[k] - start[j]) / length[j])
+        v_t = (qt[index[k, 0]] * frames[k, 0, 0] + qt[index[k, 1]] * frames[k, 1, 0]
+               + qt[index[k, 2]] * frames[k, 2, 0])
+        rates[k] = v_t * kappa
+        if not rigid:
             for side in range(2):
                 speeds[k, side] = (qt[mass_index[k, side, 0]] * frames[k, 0, 0]
                                    + qt[mass_index[k, side, 1]] * frames[k, 1, 0]
@@ -230,7 +230,8 @@ class WheelsetSeat:
         """The live array of a wheel's rail: irregularity ``(lateral, vertical, d lateral/ds,
         d vertical/ds)``, the forward speed of its track mass (0 on rigid track), which the
         contact element adds back (the rail's material does not move along the track), and
-        the yaw rate of the track frame at a ground anchor (0 under track masses)."""
+        the yaw rate of its track mass (0 on rigid track), added back likewise (the rail's
+        material does not turn)."""
         return self._irregularity[side]
 
     def irregularity_rows(self) -> np.ndarray:
@@ -466,16 +467,16 @@ class Rails:
             mbs.SetMarkerParameter(marker, "localHT", ht[k])
         if self.irregularity is not None:
             self._set_irregularity(self._s, self._seats)
-        if rigid:
-            # the ground anchor does not turn with the track: the contact element subtracts
-            # the track frame's yaw rate V kappa (about u) from the wheelset's angular velocity
-            for (left, right), rate in zip(self._irr_rows, self._rates.tolist()):
-                left[5] = rate
-                right[5] = rate
-        else:
-            for (left, right), (v_left, v_right) in zip(self._irr_rows, self._speeds.tolist()):
+        if not rigid:
+            # the track masses follow the wheelset along the track and turn with its frame
+            # (V kappa about u); the contact element adds both back, as the rail's material
+            # neither moves nor turns (the ground anchor of rigid track does neither: 0)
+            for (left, right), (v_left, v_right), rate in zip(
+                    self._irr_rows, self._speeds.tolist(), self._rates.tolist()):
                 left[4] = v_left
                 right[4] = v_right
+                left[5] = rate
+                right[5] = rate
 
     def _set_irregularity(self, s_m: np.ndarray, seats) -> None:
         if self.irregularity is None:

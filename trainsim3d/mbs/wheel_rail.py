@@ -240,12 +240,17 @@ def _wheel_kernel(d_u, d_t, d_l, yaw, roll, v_u, v_t, v_l, w_u, w_t, w_l, side_s
     ``(u, t, l)``, the values Exudyn applies with a minus sign to the wheelset) and ``diag``.
 
     ``irr`` = rail lateral and vertical offset and their slopes along the track at the anchor,
-    the forward speed of the rail's track mass, and the yaw rate of the track frame that a
-    ground anchor does not have (``V kappa``, 0 under track masses, which turn with it);
+    the forward speed of the rail's track mass and its yaw rate (``V kappa``: the track mass
+    follows the wheelset and turns with the track frame; both 0 on rigid track, whose ground
+    anchor neither moves nor turns), which are added back: the rail's material neither moves
+    along the track nor turns, so the slip is taken with the wheelset's absolute velocity and
+    angular velocity. On a curve the absolute yaw rate ``V kappa`` makes the outer wheel's
+    contact run ``b V kappa`` faster than the centre, the longitudinal creepage ``b / R`` that
+    the rolling-radius difference or the flange must take up;
     ``par`` = (v_min, mu_top, mu_gauge, chi, G, nu, k_a, k_s, A, B, fastsim n, law code).
     """
     s = side_sign
-    w_u = w_u - irr[5]  # angular velocity relative to the track frame (rigid anchors)
+    w_u = w_u + irr[5]  # absolute yaw rate: a track mass's own turning added back
     dl = irr[0] + irr[2] * d_t
     du = irr[1] + irr[3] * d_t
     y_geo = -(d_l - dl)

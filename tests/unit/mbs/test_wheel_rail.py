@@ -251,3 +251,82 @@ def test_curving_lateral_forces_balance_the_unbalanced_lateral_force(fine_table,
         # the track, so only the longitudinal creep's lateral share (yaw of a few mrad) and the
         # speed loss to rolling resistance (below 0.1 %) remain
         assert y_sum_kn == pytest.approx(expected, rel=0.03)
+
+
+# 7 s of a free wheelset (70-100 s on the loaded 2-core machine): slow suite
+@pytest.mark.slow
+def test_free_wheelset_on_a_balanced_curve_runs_on_its_pure_rolling_line(tmp_path,
+                                                                       coarse_table,
+                                                                       lm_chn60_geometry):
+    """On a curve at its balance speed (no net lateral load) a free wheelset must roll without
+    longitudinal slip: the outer wheel covers (R + b) / R of the centre's path, so it runs
+    shifted outwards where the rolling-radius difference is 2 r0 b / R (the pure rolling line,
+    Wickens, Fundamentals of Rail Vehicle Dynamics, 2003, ch. 2). A contact element that took
+    the slip relative to the turning track frame instead of the rails would keep the wheelset
+    centred. Measured: rolling line -5.70 mm, mean shift -5.57 mm."""
+    radius_m, speed_mps = 1000.0, 15.0
+    half = 0.7465
+    # balance: tan(phi) = V^2 / (g R), with the cant over the 1.5 m between the rails' centres
+    cant_m = 1.5 * speed_mps ** 2 / (G * radius_m)
+    route_file = tmp_path / "r1000.toml"
+    route_file.write_text(f"""[meta]
+source = "test route"
+[route]
+max_cant_m = "150 mm"
+[[elements]]
+type = "tangent"
+length_m = 40.0
+[[elements]]
+type = "clothoid"
+length_m = 30.0
+[[elements]]
+type = "circular"
+length_m = 300.0
+radius_m = {radius_m}
+cant_m = {cant_m}
+[[elements]]
+type = "clothoid"
+length_m = 30.0
+[[elements]]
+type = "tangent"
+length_m = 40.0
+""")
+    route = load_route(str(route_file))
+    load = 100e3
+    model = MbsModel()
+    ws = add_wheelset(model, route, vehicle=1, index=1, s_m=20.0, mass_kg=WHEELSET_MASS_KG,
+                      roll_yaw_inertia_kgm2=ROLL_YAW_INERTIA_KGM2,
+                      spin_inertia_kgm2=SPIN_INERTIA_KGM2, radius_m=RADIUS_M,
+                      contact_half_spacing_m=half, speed_mps=speed_mps)
+    rails = Rails(model, route)
+    add_wheel_rail(model, ws, rails, coarse_table)
+    model.add_force(ws.body, lambda t: (0.0, 0.0, -load))
+    rows = []
+    model.add_sampler(0.01, lambda t: rows.append(
+        (t, rails.route_position_m(ws), rails.wheelset_relative_pose(model, ws)[0])))
+    model.solve(7.0)
+    t, s, y = (np.array(c) for c in zip(*rows))
+    steady = s > float(route.element_start_m[2]) + 20.0
+    assert steady.sum() > 200, "not long enough in the circular curve"
+    # the free wheelset's kinematic oscillation about its rolling line: average over whole
+    # cycles (between the first and last upward crossing of the mean)
+    ys, ss = y[steady], s[steady]
+    centre = float(np.mean(ys))
+    up = np.flatnonzero((ys[:-1] < centre) & (ys[1:] >= centre))
+    if up.size >= 2:
+        centre = float(np.mean(ys[up[0]:up[-1]]))
+    kappa = float(route.curvature(float(ss[-1])))
+    table = contact_table(lm_chn60_geometry, np.linspace(-0.008, 0.008, 161))
+    # outer wheel larger by 2 r0 b kappa: r_left - r_right = -2 r0 b kappa (kappa > 0: left
+    # curve, right rail outer)
+    target = -2.0 * RADIUS_M * half * kappa
+    dr = table.rolling_radius_difference_m
+    order = np.argsort(dr)
+    y_star = float(np.interp(target, dr[order], table.y_m[order]))
+    assert abs(y_star) > 1e-3  # the check can tell a shift from a centred wheelset
+    # 10 %: the oscillation's amplitude (about 1 mm) averages the slightly nonlinear
+    # rolling-radius difference (LM/CHN60: its slope changes by about 10 % over +-2 mm); the
+    # spin creep's lateral pull and the rolling resistance are second order
+    print(f"pure rolling line: y* = {y_star * 1e3:.3f} mm, mean lateral shift "
+          f"{centre * 1e3:.3f} mm over {up.size} cycles")
+    assert centre == pytest.approx(y_star, rel=0.10), (centre, y_star)
