@@ -263,7 +263,8 @@ def test_free_wheelset_on_a_balanced_curve_runs_on_its_pure_rolling_line(tmp_pat
     shifted outwards where the rolling-radius difference is 2 r0 b / R (the pure rolling line,
     Wickens, Fundamentals of Rail Vehicle Dynamics, 2003, ch. 2). A contact element that took
     the slip relative to the turning track frame instead of the rails would keep the wheelset
-    centred. Measured: rolling line -5.70 mm, mean shift -5.57 mm."""
+    centred. Measured: rolling line -5.70 mm, mean shift -5.57 mm (with the slip relative to
+    the turning frame: -0.001 mm)."""
     radius_m, speed_mps = 1000.0, 15.0
     half = 0.7465
     # balance: tan(phi) = V^2 / (g R), with the cant over the 1.5 m between the rails' centres
