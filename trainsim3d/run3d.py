@@ -124,11 +124,16 @@ def _check_schedule(scenario) -> None:
                          "run")
 
 
+MAX_3D_VEHICLES = 6
+"""Vehicles of a ``fidelity = "3d"`` run (one to a few)."""
+
+
 def consist_vehicles(scenario, places: Sequence[int] | None = None, *,
-                     locomotives: bool = False) -> list:
+                     locomotives: bool = False, max_vehicles: int = MAX_3D_VEHICLES) -> list:
     """The scenario's vehicles as :class:`trainsim3d.mbs.ConsistVehicle` (``[mbs]`` data); with
     *places* (1-based consist places) only those (the window of a mixed run). Locomotives only
-    with ``locomotives=True`` (a caller that drives their motors: :func:`traction_setups`)."""
+    with ``locomotives=True`` (a caller that drives their motors: :func:`traction_setups`).
+    More than *max_vehicles* are refused."""
     from trainsim3d.params.mbs_vehicle import load_mbs_vehicle
 
     names = []
@@ -150,9 +155,13 @@ def consist_vehicles(scenario, places: Sequence[int] | None = None, *,
         if ref not in cache:
             cache[ref] = load_mbs_vehicle(ref, overrides=overrides.get(name))
         out.append(ConsistVehicle(name=ref, wagon=cache[ref], length_m=spec.length_m))
-    if len(out) > 6:
+    if len(out) > max_vehicles:
+        if places is not None:
+            raise InputError(f"{scenario.path} [window]: {len(out)} vehicles in 3-D; a mixed "
+                             f"run's window takes at most {max_vehicles}")
         raise InputError(f"{scenario.path} [[consist]]: {len(out)} vehicles in 3-D; fidelity "
-                         "'3d' is for one to a few vehicles (at most 6): use a shorter consist")
+                         f"'3d' is for one to a few vehicles (at most {max_vehicles}): use a "
+                         "shorter consist")
     return out
 
 

@@ -47,6 +47,11 @@ from trainsim3d.run3d import (CURVE_MIN_CURVATURE_1PM, check_track3d_names,
                               consist_vehicles, outer_side)
 from trainsim3d.window import Window, select_window
 
+MAX_WINDOW_VEHICLES = 9
+"""Vehicles of a mixed run's 3-D window: the default window is 3, the window-size study
+(TRAIN_TRACK_2016, section 5.2) goes to 7; each wagon costs about as much as the others together
+divided by their number (the solve is linear in the wagons), so more is a long run."""
+
 
 @dataclass(frozen=True)
 class MixedRun:
@@ -124,7 +129,8 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
                            coupler_peak_n=peaks, coupler_peak_time_s=times,
                            run_end_s=scenario.duration_s)
     places = list(window.vehicles)
-    vehicles = consist_vehicles(scenario, places, locomotives=True)
+    vehicles = consist_vehicles(scenario, places, locomotives=True,
+                                max_vehicles=MAX_WINDOW_VEHICLES)
     shoes = _shoe_brakes(scenario, places)
     start = start_mixed(scenario.model, scenario.controls, window,
                         start_position_m=scenario.start_position_m,

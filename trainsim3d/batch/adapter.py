@@ -127,13 +127,14 @@ def _largest(values) -> float | None:
 
 
 def traction_ratio_low_rail(histories: Mapping[str, object], *, outer_side: str | None,
-                            vehicles: int) -> float | None:
+                            vehicles: int, only: int | None = None) -> float | None:
     """Largest over the vehicles of the traction ratio ``T/N`` of the leading wheelset's wheel
     on the low (inner) rail, averaged over the last :data:`TRACTION_TAIL` of the samples.
 
     ``T = sqrt(Tx^2 + Ty^2)`` from the creep forces, ``N`` the wheel's tread and flange normal
     forces (:func:`trainsim3d.metrics.traction_ratio`); ``None`` on tangent track (no low
-    rail) or when the histories lack the columns.
+    rail) or when the histories lack the columns. With *only* (a 1-based 3-D vehicle number),
+    that vehicle's value alone.
 
     References
     ----------
@@ -147,7 +148,7 @@ def traction_ratio_low_rail(histories: Mapping[str, object], *, outer_side: str 
         return None
     inner = "left" if outer_side == "right" else "right"
     ratios = []
-    for v in range(1, vehicles + 1):
+    for v in ((only,) if only is not None else range(1, vehicles + 1)):
         p = f"v{v}_ws1_{inner}"
         names = [f"{p}_creep_fx_kN", f"{p}_creep_fy_kN", f"{p}_tread_N_kN", f"{p}_flange_N_kN"]
         if not all(n in histories for n in names):
