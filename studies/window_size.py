@@ -40,7 +40,8 @@ from trainsim3d.params.overrides import parse_assignments  # noqa: E402
 SCENARIO = ROOT / "scenarios" / "curving_under_braking_r300.toml"
 FOCUS = 31
 SHOWN = ("max_outer_Y_kN", "max_outer_Q_kN", "max_outer_YQ", "max_unloading_rate",
-         "max_H_axle1_kN", "front_swing_deg", "rear_swing_deg", "front_coupler_max_abs_kN",
+         "max_H_axle1_kN", "front_swing_deg", "rear_swing_deg", "front_swing_mean_deg",
+         "rear_swing_mean_deg", "front_coupler_max_abs_kN",
          "rear_coupler_max_abs_kN", "front_coupler_lateral_kN", "rear_coupler_lateral_kN")
 
 

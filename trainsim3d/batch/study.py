@@ -7,8 +7,10 @@ overrides (:func:`run_variant`, through :func:`trainsim3d.batch.adapter.run_3d`,
 * :func:`focus_responses`: from a 3-D or mixed run's histories, the focus vehicle's largest
   outer-wheel lateral force ``Y``, wheel load ``Q`` and flange-climb ratio ``Y/Q``, largest
   wheel unloading rate ``dQ/Qbar`` (any wheel), largest wheelset lateral force ``H`` (any
-  axle and axle 1), the swing angles at its two ends, the axial and lateral forces of the
-  couplers at its ends (laws of :mod:`trainsim3d.metrics`), and the steady traction ratio
+  axle and axle 1), the swing angles at its two ends (largest and steady: the magnitude of
+  the mean; on a curve of radius R between vehicles of length L about ``L / (2 R)``), the
+  axial and lateral forces of the couplers at its ends (laws of :mod:`trainsim3d.metrics`),
+  and the steady traction ratio
   ``T/N`` of its guide (first) wheelset's low-rail wheel
   (:func:`trainsim3d.batch.adapter.traction_ratio_low_rail`);
 * :func:`relative_change_pct`: ``100 (value - reference) / |reference|`` per response.
@@ -114,7 +116,8 @@ def focus_responses(histories: Mapping[str, object], *, focus_place: int, first_
         absent = k < 1 or (n_places is not None and k > n_places - 1)
         force = f"c{k}_force_kN"
         if absent:
-            out.update({f"{end}_swing_deg": 0.0, f"{end}_coupler_max_abs_kN": 0.0,
+            out.update({f"{end}_swing_deg": 0.0, f"{end}_swing_mean_deg": 0.0,
+                        f"{end}_coupler_max_abs_kN": 0.0,
                         f"{end}_coupler_lateral_kN": 0.0, f"{end}_prescribed": False})
             continue
         prescribed = f"c{k}_{swing}_deg" not in histories
@@ -128,10 +131,12 @@ def focus_responses(histories: Mapping[str, object], *, focus_place: int, first_
                              "the histories nor a boundary force)")
         out[f"{end}_prescribed"] = prescribed
         if prescribed:  # the 1-D chain's coupler: along the car's centre line
-            out[f"{end}_swing_deg"] = 0.0
+            out[f"{end}_swing_deg"] = out[f"{end}_swing_mean_deg"] = 0.0
             out[f"{end}_coupler_lateral_kN"] = 0.0
         else:
-            out[f"{end}_swing_deg"] = _max_abs(_column(histories, f"c{k}_{swing}_deg"))
+            angle = _column(histories, f"c{k}_{swing}_deg")
+            out[f"{end}_swing_deg"] = _max_abs(angle)
+            out[f"{end}_swing_mean_deg"] = abs(float(angle.mean()))
             out[f"{end}_coupler_lateral_kN"] = _max_abs(_column(histories,
                                                                 f"c{k}_{lateral}_kN"))
     from trainsim3d.batch.adapter import traction_ratio_low_rail

@@ -55,6 +55,7 @@ def test_focus_responses_by_hand():
     assert r["max_H_axle1_kN"] == pytest.approx(44.0)
     # front coupler: the 3-D bar's values at the focus's key (K2), not those at K1
     assert r["front_swing_deg"] == pytest.approx(1.2)
+    assert r["front_swing_mean_deg"] == pytest.approx(0.5 / 6.0)  # (0.5-1.2+0.8+0.1+0+0.3)/6
     assert r["front_coupler_lateral_kN"] == pytest.approx(3.1)
     assert r["front_coupler_max_abs_kN"] == pytest.approx(200.0)
     assert r["front_prescribed"] is False
@@ -62,6 +63,7 @@ def test_focus_responses_by_hand():
     assert r["rear_prescribed"] is True
     assert r["rear_coupler_max_abs_kN"] == pytest.approx(250.0)
     assert r["rear_swing_deg"] == 0.0 and r["rear_coupler_lateral_kN"] == 0.0
+    assert r["rear_swing_mean_deg"] == 0.0
     assert r["traction_ratio"] == pytest.approx(0.05)
 
 
