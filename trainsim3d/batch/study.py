@@ -41,6 +41,7 @@ from trainsim3d.errors import InputError
 
 RESPONSES = ("max_outer_Y_kN", "max_outer_Q_kN", "max_outer_YQ", "max_unloading_rate",
              "max_H_kN", "max_H_axle1_kN", "front_swing_deg", "rear_swing_deg",
+             "front_swing_mean_deg", "rear_swing_mean_deg",
              "front_coupler_max_abs_kN", "rear_coupler_max_abs_kN",
              "front_coupler_lateral_kN", "rear_coupler_lateral_kN", "traction_ratio")
 """The focus responses :func:`focus_responses` returns (plus the flags ``front_prescribed``,
