@@ -58,3 +58,19 @@ def test_single_wagon_window_holds_the_couplers_on_its_centre_line(tmp_path):
     diff = {d["N"]: d for d in record["difference_pct_vs_largest"]}
     assert diff[3]["max_outer_Y_kN"] == 0.0
     assert (out / "window_size.csv").read_text().splitlines()[0].startswith("N,")
+
+
+def test_a_window_of_ten_is_refused_naming_the_limit():
+    """The mixed run takes at most MAX_WINDOW_VEHICLES (9) 3-D vehicles: the window-size
+    study's N = 7 fits, ten are refused before anything is built (one 1-D pass, a few s)."""
+    from trainsim3d.errors import InputError
+    from trainsim3d.run_mixed import MAX_WINDOW_VEHICLES, run_mixed_scenario
+    from trainsim3d.scenario import load_scenario
+
+    assert MAX_WINDOW_VEHICLES >= 7
+    sc = load_scenario(ROOT / "scenarios" / "curving_under_braking_r300.toml",
+                       overrides={"window.vehicles": list(range(26, 36)),
+                                  "scenario.duration_s": 8.0, "window.end_s": 6.0})
+    with pytest.raises(InputError, match=r"\[window\]: 10 vehicles in 3-D; a mixed run's "
+                                         r"window takes at most 9"):
+        run_mixed_scenario(sc, plots=False)
