@@ -23,10 +23,8 @@ TRAIN_TRACK_2016, section 5.2, measures).
 
 References
 ----------
-TRAIN_TRACK_2016, section 5.2 (the window-size study: the focus wagon's wheelset lateral force,
-wheel load and the swing angles of its two couplers against the number of 3-D wagons).
-CURVING_BRAKING, section 4 (train against single car, braking against idling, traction ratio
-against curvature).
+TRAIN_TRACK_2016, section 5.2 and Figure 17 (the window-size study).
+CURVING_BRAKING, sections 4.1 and 4.3 (single car, braking, traction ratio against curvature).
 """
 
 from __future__ import annotations
