@@ -33,9 +33,10 @@ Regularised Coulomb friction
     amplitude ``A`` tends to the Coulomb value ``4 F_max A`` as ``v_eps / (A omega) -> 0``.
 
 Centre plate
-    Flat disc of radius ``R`` under uniform pressure carrying ``F_v``: the friction moment
-    against relative yaw is ``M = (2/3) mu F_v R`` (integral of ``mu p r dA`` with
-    ``p = F_v / (pi R^2)``). The plate transmits a rocking (roll or pitch) moment only up to
+    Flat disc of radius ``R`` under uniform pressure carrying ``F_v``: the sliding friction
+    moment against relative yaw is ``M = (2/3) mu F_v R`` (integral of ``mu p r dA`` with
+    ``p = F_v / (pi R^2)``); the plate's friction, in the plane and in yaw, is the per-step
+    stick/slip law of :mod:`trainsim3d.forces.stick_slip` with these limits. The plate transmits a rocking (roll or pitch) moment only up to
     ``F_v R``: beyond it the body tips onto the rim (the rocking stop), so the elastic tilt
     moment ``k phi`` is clipped at ``+- F_v R``. Horizontally the bowl has a radial clearance
     ``c``: no force while the radial offset ``r <= c``, ``k_r (r - c)`` beyond it.
@@ -188,22 +189,6 @@ def wedge_friction_force_n(vertical_velocity_mps, control_force_n, *, wedge_angl
     normal = control * (0.5 * (load + unload) - 0.5 * (load - unload) * s_z)
     return regularised_coulomb_2d_n(vy, vz, force_limit_n=column_friction * normal,
                                     regularisation_speed_mps=eps, ops=ops)
-
-
-def centre_plate_friction_moment_nm(relative_yaw_rate_radps, *, vertical_force_n,
-                                    radius_m: float, friction: float,
-                                    regularisation_radps: float,
-                                    ops: ScalarOps = FLOAT_OPS):
-    """Friction moment of the centre plate against relative yaw (N m), ``-(2/3) mu F_v R s``.
-
-    ``s = omega / sqrt(omega^2 + omega_eps^2)``; ``vertical_force_n`` < 0 (lift-off) gives 0.
-    """
-    if ops is FLOAT_OPS:
-        vertical_force_n = float(vertical_force_n)
-        relative_yaw_rate_radps = float(relative_yaw_rate_radps)
-    limit = (2.0 / 3.0) * friction * ops.maximum(vertical_force_n, 0.0) * radius_m
-    return regularised_coulomb_force_n(relative_yaw_rate_radps, force_limit_n=limit,
-                                       regularisation_speed_mps=regularisation_radps, ops=ops)
 
 
 def centre_plate_rocking_moment_nm(tilt_rad, *, vertical_force_n, radius_m: float,

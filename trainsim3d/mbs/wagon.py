@@ -8,9 +8,11 @@ body-bogie elements:
 ``centre_plate`` (one per bogie, between bolster and body at the plate)
     vertical contact stiffness and damping (bilateral: lift-off of the whole plate is not
     modelled, a negative ``centre_plate_Fz_kN`` shows where it would happen), the bowl's radial
-    clearance then the rim, in-plane sliding friction ``mu F_v``, the rocking moment ``k phi``
-    clipped at ``F_v R`` and the friction moment ``(2/3) mu F_v R`` against relative yaw
-    (:mod:`trainsim3d.forces.suspension`).
+    clearance then the rim, the rocking moment ``k phi`` clipped at ``F_v R``
+    (:mod:`trainsim3d.forces.suspension`), and the friction as a per-step stick/slip law
+    (:mod:`trainsim3d.forces.stick_slip`, :class:`CentrePlateLaw`): in-plane sliding at
+    ``mu F_v`` and the friction moment ``(2/3) mu F_v R`` against relative yaw, each a stick
+    spring whose anchor is committed once per accepted step.
 ``side_bearings`` (two per bogie at ``+- y_sb``)
     constant-contact: ``max(0, P_0 + k delta)`` vertically (preloaded as built), friction
     ``mu F`` against the body sliding over the bearing, which gives the yaw moment
@@ -47,8 +49,9 @@ import numpy as np
 import exudyn as exu
 
 from trainsim3d.errors import InputError
+from trainsim3d.forces.stick_slip import (stick_slip_force_2d_n, stick_slip_force_n,
+                                          stick_slip_update, stick_slip_update_2d)
 from trainsim3d.forces.suspension import (FLOAT_OPS, centre_plate_clearance_force_n,
-                                          centre_plate_friction_moment_nm,
                                           centre_plate_rocking_moment_nm,
                                           regularised_coulomb_2d_n, side_bearing_force_n)
 from trainsim3d.mbs.bogie import SIDES, BogieHandle, add_bogie
@@ -124,36 +127,108 @@ def body_acceleration(model: MbsModel, body: BodyHandle) -> np.ndarray:
         configuration=exu.ConfigurationType.Current))
 
 
-def centre_plate_law(wagon: MbsWagon):
-    """The centre plate's element law (body on bolster), in the element convention."""
-    cp = wagon.centre_plate
-    radius, tilt = cp.radius_m, cp.tilt_stiffness_nm_per_rad
+class PlateFriction:
+    """The centre plate's stick/slip state (:mod:`trainsim3d.forces.stick_slip`): the anchors of
+    the in-plane slide (x, y) and of the relative yaw, and the friction limit ``mu F_v`` of the
+    current step, as plain floats (the Python law) and as named leaves of Exudyn's symbolic
+    expressions (the compiled law); :meth:`set` keeps the two equal."""
 
-    def law(d, phi, v, omega, ops=FLOAT_OPS):
-        # bilateral: a whole-plate lift-off is not modelled (F_v < 0 in the output shows it);
-        # a one-sided law has no stiffness at the unloaded build state and stalls Newton there
-        vertical = -cp.vertical_stiffness_n_per_m * d[2] - cp.vertical_damping_ns_per_m * v[2]
+    def __init__(self, name: str) -> None:
+        real = exu.symbolic.Real
+        self.values = [0.0, 0.0, 0.0, 0.0]  # anchor x (m), anchor y (m), anchor yaw (rad), L (N)
+        self.leaves = [real(f"{name}_anchor_x_m", 0.0), real(f"{name}_anchor_y_m", 0.0),
+                       real(f"{name}_anchor_yaw_rad", 0.0), real(f"{name}_limit_n", 0.0)]
+
+    def set(self, anchor_x_m: float, anchor_y_m: float, anchor_yaw_rad: float,
+            limit_n: float) -> None:
+        self.values = [float(anchor_x_m), float(anchor_y_m), float(anchor_yaw_rad),
+                       float(limit_n)]
+        for leaf, value in zip(self.leaves, self.values):
+            leaf.SetValue(value)
+
+    def read(self, ops):
+        """The state as the law's *ops* need it (floats, or the symbolic leaves)."""
+        return self.values if ops is FLOAT_OPS else self.leaves
+
+
+class CentrePlateLaw:
+    """The centre plate's element law (body on bolster), in the element convention.
+
+    Vertically a bilateral contact (a whole-plate lift-off is not modelled: ``F_v < 0`` in the
+    output shows it; a one-sided law has no stiffness at the unloaded build state and stalls
+    Newton there), horizontally the bowl's clearance then the rim, the rocking moments clipped
+    at ``F_v R``; the friction is the per-step stick/slip law of
+    :mod:`trainsim3d.forces.stick_slip`: in the plane a stick spring ``k`` (damping ``c``)
+    clamped at ``mu F_v``, in yaw a torsional one ``k R^2 / 2`` (``c R^2 / 2``: the in-plane
+    stiffness spread uniformly over the disc) clamped at ``(2/3) mu F_v R`` (the flat plate's
+    sliding moment). ``F_v`` in the limits is the one committed at the start of the step.
+    Measured: the friction regularised in the sliding speed (``mu F_v v / sqrt(v^2 +
+    v_eps^2)``, ``v_eps`` 0.94 mm/s) stopped the curving-under-braking run 2.06 s and the
+    C70 R 500 m one 3.8 s into their coupled spans: the leading bogie's plate bore on its rim
+    and its sliding speed reversed inside the band, the friction swinging 150-160 kN between
+    Newton iterations.
+
+    :meth:`commit` (once per accepted step, from a pre-step hook) moves the anchors and takes
+    the next step's limit from the converged state.
+
+    References
+    ----------
+    HAESSIG_FRIEDLAND_1991 (reset-integrator friction).
+    """
+
+    def __init__(self, wagon: MbsWagon, name: str = "centre_plate") -> None:
+        self.data = wagon.centre_plate
+        self.friction = PlateFriction(name)
+
+    def vertical_n(self, d, v):
+        cp = self.data
+        return -cp.vertical_stiffness_n_per_m * d[2] - cp.vertical_damping_ns_per_m * v[2]
+
+    def __call__(self, d, phi, v, omega, ops=FLOAT_OPS):
+        cp = self.data
+        radius, tilt = cp.radius_m, cp.tilt_stiffness_nm_per_rad
+        k, c = cp.stick_stiffness_n_per_m, cp.stick_damping_ns_per_m
+        anchor_x, anchor_y, anchor_yaw, limit = self.friction.read(ops)
+        vertical = self.vertical_n(d, v)
         rim_x, rim_y = centre_plate_clearance_force_n(d[0], d[1],
                                                       clearance_m=cp.radial_clearance_m,
                                                       stiffness_n_per_m=cp.rim_stiffness_n_per_m,
                                                       ops=ops)
-        # sliding on the plate, regularised over the rim speed of the yaw regularisation
-        fx, fy = regularised_coulomb_2d_n(v[0], v[1], force_limit_n=cp.friction * vertical,
-                                          regularisation_speed_mps=cp.regularisation_radps
-                                          * cp.radius_m, ops=ops)
+        # stick/slip friction returns the force on the body's motion, i.e. minus the spring
+        fx, fy = stick_slip_force_2d_n(d[0] - anchor_x, d[1] - anchor_y, v[0], v[1],
+                                       stiffness_n_per_m=k, damping_ns_per_m=c,
+                                       force_limit_n=limit, ops=ops)
         roll = centre_plate_rocking_moment_nm(phi[0], vertical_force_n=vertical,
                                               radius_m=radius, tilt_stiffness_nm_per_rad=tilt,
                                               ops=ops)
         pitch = centre_plate_rocking_moment_nm(phi[1], vertical_force_n=vertical,
                                                radius_m=radius, tilt_stiffness_nm_per_rad=tilt,
                                                ops=ops)
-        yaw = centre_plate_friction_moment_nm(omega[2], vertical_force_n=vertical,
-                                              radius_m=cp.radius_m, friction=cp.friction,
-                                              regularisation_radps=cp.regularisation_radps,
-                                              ops=ops)
+        half_r2 = 0.5 * radius * radius
+        yaw = stick_slip_force_n(phi[2] - anchor_yaw, omega[2], stiffness_n_per_m=k * half_r2,
+                                 damping_ns_per_m=c * half_r2,
+                                 force_limit_n=(2.0 / 3.0) * radius * limit, ops=ops)
         # spring convention: the body (marker 1) receives minus the returned force and torque
         return (-rim_x - fx, -rim_y - fy, -vertical, -roll, -pitch, -yaw)
-    return law
+
+    def commit(self, d, phi, v) -> None:
+        """Anchors and limit from a converged state (element kinematics, element axes)."""
+        cp = self.data
+        k = cp.stick_stiffness_n_per_m
+        anchor_x, anchor_y, anchor_yaw, limit = self.friction.values
+        za, zb = stick_slip_update_2d(float(d[0]) - anchor_x, float(d[1]) - anchor_y,
+                                      stiffness_n_per_m=k, force_limit_n=limit)
+        half_r2 = 0.5 * cp.radius_m ** 2
+        zy = stick_slip_update(float(phi[2]) - anchor_yaw, stiffness_n_per_m=k * half_r2,
+                               force_limit_n=(2.0 / 3.0) * cp.radius_m * limit)
+        vertical = float(self.vertical_n([float(x) for x in d], [float(x) for x in v]))
+        self.friction.set(float(d[0]) - za, float(d[1]) - zb, float(phi[2]) - zy,
+                          cp.friction * max(vertical, 0.0))
+
+
+def centre_plate_law(wagon: MbsWagon, name: str = "centre_plate") -> CentrePlateLaw:
+    """The centre plate's element law (:class:`CentrePlateLaw`) with its own friction state."""
+    return CentrePlateLaw(wagon, name)
 
 
 def side_bearing_law(wagon: MbsWagon):
@@ -168,6 +243,18 @@ def side_bearing_law(wagon: MbsWagon):
                                           ops=ops)
         return (-fx, -fy, -force, 0.0, 0.0, 0.0)
     return law
+
+
+def commit_friction(model: MbsModel, elements) -> None:
+    """Commit the stick/slip state of ``(law, element)`` pairs from the converged state (a
+    pre-step hook: the model calls it once per accepted step, not again when a step is
+    repeated)."""
+    get = model.mbs.GetObjectOutput
+    ovt = exu.OutputVariableType
+    for law, element in elements:
+        obj = element._object
+        law.commit(get(obj, ovt.DisplacementLocal), get(obj, ovt.Rotation),
+                   get(obj, ovt.VelocityLocal))
 
 
 def add_wagon(model: MbsModel, alignment: Alignment, *, wagon: MbsWagon, vehicle: int,
@@ -210,12 +297,14 @@ def add_wagon(model: MbsModel, alignment: Alignment, *, wagon: MbsWagon, vehicle
         height = 2.0 * (b.cg_height_m - wagon.centre_plate.height_m)
         scene.add_box(body, (2.0 * b.draft_key_x_m, 2.0 * wagon.side_frame.half_spacing_m + 1.1,
                              height), color=(180, 70, 50, 255))
-    plates, bearings = [], []
+    plates, bearings, plate_laws = [], [], []
     for bogie in (front, rear):
         pos, frame = track_pose(alignment, bogie.centre_s_m, height_m=wagon.centre_plate.height_m)
+        law = centre_plate_law(wagon, f"{bogie.prefix}_centre_plate")
+        plate_laws.append(law)
         plates.append(add_spring_damper(model, (bogie.bolster, body),
                                         name=f"{bogie.prefix}_centre_plate", point_m=pos,
-                                        frame=frame, law=centre_plate_law(wagon)))
+                                        frame=frame, law=law))
         for side, sign in SIDES:
             pos, frame = track_pose(alignment, bogie.centre_s_m,
                                     lateral_m=sign * wagon.side_bearing.half_spacing_m,
@@ -224,6 +313,7 @@ def add_wagon(model: MbsModel, alignment: Alignment, *, wagon: MbsWagon, vehicle
                                               name=f"{bogie.prefix}_side_bearing_{side}",
                                               point_m=pos, frame=frame,
                                               law=side_bearing_law(wagon)))
+    model.add_pre_step(lambda t_s: commit_friction(model, tuple(zip(plate_laws, plates))))
     return WagonHandle(vehicle=vehicle, name=wagon.name, data=wagon, body=body,
                        bogies=(front, rear), centre_plates=(plates[0], plates[1]),
                        side_bearings=tuple(bearings))

@@ -22,7 +22,9 @@ of rail, lateral positions from the track centre line, ``x`` forward from the bo
     [mbs.centre_plate]  radius_m, friction, radial_clearance_m, height_m,
                         vertical_stiffness_n_per_m, vertical_damping_ns_per_m,
                         rim_stiffness_n_per_m,
-                        tilt_stiffness_nm_per_rad, regularisation_radps
+                        tilt_stiffness_nm_per_rad, stick_stiffness_n_per_m,
+                        stick_damping_ns_per_m (the stick/slip friction's spring in the
+                        plane; :mod:`trainsim3d.forces.stick_slip`)
     [mbs.side_bearing]  half_spacing_m, preload_n, stiffness_n_per_m, friction, height_m,
                         regularisation_speed_mps
     [mbs.coupler]       (optional) free_angle_deg, stop_stiffness_nm_per_rad, bar_mass_kg,
@@ -104,7 +106,8 @@ SECTIONS: dict[str, tuple[Field, ...]] = {
                      Field("vertical_damping_ns_per_m", min=0.0, max=1e8),
                      Field("rim_stiffness_n_per_m", min=1e5, max=1e11, **_K),
                      Field("tilt_stiffness_nm_per_rad", min=1e4, max=1e10),
-                     Field("regularisation_radps", min=1e-5, max=0.5)),
+                     Field("stick_stiffness_n_per_m", min=1e5, max=1e11, **_K),
+                     Field("stick_damping_ns_per_m", min=0.0, max=1e8)),
     "side_bearing": (Field("half_spacing_m", min=0.3, max=1.2, **_L),
                      Field("preload_n", min=0.0, max=2e5, **_F),
                      Field("stiffness_n_per_m", min=0.0, max=1e9, **_K),
@@ -230,7 +233,8 @@ class CentrePlate:
     vertical_damping_ns_per_m: float
     rim_stiffness_n_per_m: float
     tilt_stiffness_nm_per_rad: float
-    regularisation_radps: float
+    stick_stiffness_n_per_m: float
+    stick_damping_ns_per_m: float
 
 
 @dataclass(frozen=True)

@@ -93,13 +93,8 @@ def test_energy_per_cycle_is_four_f_a_for_coulomb_friction():
     assert energy_w == pytest.approx(2.0 * amp * 0.3 * (n_load + n_unload), rel=1e-3)
 
 
-def test_centre_plate_moments_by_hand():
-    """(2/3) mu F R: F = 200 kN, R = 0.1875 m, mu = 0.2 -> 5000 N m; rocking limit F R."""
-    m = su.centre_plate_friction_moment_nm(0.5, vertical_force_n=2e5, radius_m=0.1875,
-                                           friction=0.2, regularisation_radps=1e-4)
-    assert m == pytest.approx(-5000.0, rel=1e-7)  # 0.5 rad/s = 5000 eps: 2e-8 off
-    assert su.centre_plate_friction_moment_nm(-0.5, vertical_force_n=-1.0, radius_m=0.1875,
-                                              friction=0.2, regularisation_radps=1e-4) == 0.0
+def test_centre_plate_rocking_moment_by_hand():
+    """Rocking limit F R: F = 200 kN, R = 0.1875 m; k phi below it."""
     kw = dict(vertical_force_n=2e5, radius_m=0.1875, tilt_stiffness_nm_per_rad=5e7)
     assert su.centre_plate_rocking_moment_nm(1e-4, **kw) == pytest.approx(-5000.0)
     assert su.centre_plate_rocking_moment_nm(0.01, **kw) == pytest.approx(-2e5 * 0.1875)

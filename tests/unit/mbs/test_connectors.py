@@ -41,7 +41,9 @@ def test_compiled_law_equals_the_python_law(which):
     """The symbolic element (recorded from the same law) gives the Python element's forces.
 
     40 random states spanning the laws' branches (bowl clearance 3 mm: offsets of 0-9 mm;
-    loading and unloading wedges; rocking moments past their F_v R clip; bearings lifting off).
+    loading and unloading wedges; rocking moments past their F_v R clip; bearings lifting off;
+    the centre plate's stick/slip friction sticking and slipping, from a random committed
+    state whose symbolic leaves the compiled element reads).
     Both evaluate the same IEEE operations, so they agree to round-off (1e-9 of the largest).
     The Python element itself is the law with plain floats at Exudyn's kinematics (exact).
     """
@@ -52,6 +54,10 @@ def test_compiled_law_equals_the_python_law(which):
     for _ in range(40):
         q = np.concatenate([rng.normal(0.0, 4e-3, 3), rng.normal(0.0, 4e-3, 3)])
         q_t = np.concatenate([rng.normal(0.0, 0.02, 3), rng.normal(0.0, 0.05, 3)])
+        if which == "centre_plate":
+            # a committed stick/slip state: anchors near the offsets, limits from 0 to 3 MN
+            # (the trial force k |d - anchor| is about 2 MN: both the stick and slip branches)
+            law.friction.set(*rng.normal(0.0, 4e-3, 3), rng.uniform(0.0, 3e6))
         compiled, _ = _element_at(law, compiled=True, q=q, q_t=q_t)
         python, (d, phi, v, w) = _element_at(law, compiled=False, q=q, q_t=q_t)
         scale = max(1.0, float(np.max(np.abs(python))))

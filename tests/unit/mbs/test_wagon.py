@@ -23,7 +23,7 @@ from trainsim3d.errors import InputError
 from trainsim3d.mbs.connectors import add_spring_damper
 from trainsim3d.mbs.scene import Scene
 from trainsim3d.mbs.system import MbsModel, SolverSettings
-from trainsim3d.mbs.wagon import add_wagon, centre_plate_law, side_bearing_law
+from trainsim3d.mbs.wagon import add_wagon, centre_plate_law, commit_friction, side_bearing_law
 from trainsim3d.params.mbs import load_mbs_wagon
 from trainsim3d.track import load_route
 from trainsim3d.units import G_MPS2
@@ -277,36 +277,41 @@ def test_centre_plate_and_side_bearings_resist_yaw_with_the_closed_form_moment()
     y_sb], with the weight shared between plate and preloaded bearings by their stiffness:
     delta = (W - 2 P_0) / (k_cp + 2 k_sb), F_cp = k_cp delta, F_sb = P_0 + k_sb delta.
 
-    The regularisation rates are set 1e-4 (so the sign function is within 1e-5 of 1 at
-    omega >= 0.05 rad/s); the plate's undamped vertical ringing (about 35 Hz) averages out of a
-    linear fit over 0.4 s. Tolerance 1 %.
+    The bearings' regularisation speed is set 1e-4 (so the sign function is within 1e-5 of 1
+    at omega >= 0.05 rad/s); the plate's stick/slip friction slides at its limit (its yaw
+    spring loads in 1e-4 rad, 1.3 ms at 0.08 rad/s, and its limit lags the vertical force by
+    one step); the plate's undamped vertical ringing (about 35 Hz) averages out of a linear fit
+    over 0.4 s. Tolerance 1 %.
     """
     w = load_mbs_wagon("c80")
     w = dataclasses.replace(
-        w, centre_plate=dataclasses.replace(w.centre_plate, regularisation_radps=1e-4),
-        side_bearing=dataclasses.replace(w.side_bearing, regularisation_speed_mps=1e-4))
+        w, side_bearing=dataclasses.replace(w.side_bearing, regularisation_speed_mps=1e-4))
     model = MbsModel(settings=SETTINGS)
     mass, izz, lever = 40000.0, 4.0e5, 1.2
-    cp = w.centre_plate
+    cp, sb = w.centre_plate, w.side_bearing
+    weight = mass * G_MPS2
+    delta = (weight - 2 * sb.preload_n) / (cp.vertical_stiffness_n_per_m + 2 * sb.stiffness_n_per_m)
+    # the body starts at its static deflection: dropped from the unloaded build state, the
+    # plate's vertical force rang by +-200 kN at 35 Hz and the stick spring (yaw stiffness
+    # k R^2 / 2) could not follow a limit changing that fast, measured 6 % under the mean
     body = model.add_rigid_body("body", mass_kg=mass, inertia_kgm2=(6e4, 4e5, izz),
                                 position_m=(0.0, 0.0, cp.height_m + lever),
                                 angular_velocity_radps=(0.0, 0.0, 0.08))
     eye = np.eye(3)
-    add_spring_damper(model, (None, body), name="plate", point_m=(0.0, 0.0, cp.height_m),
-                      frame=eye,
-                      law=centre_plate_law(w))
-    sb = w.side_bearing
+    plate_law = centre_plate_law(w)
+    plate = add_spring_damper(model, (None, body), name="plate",
+                              point_m=(0.0, 0.0, cp.height_m), frame=eye, law=plate_law)
+    model.add_pre_step(lambda t: commit_friction(model, [(plate_law, plate)]))
     for sign in (1.0, -1.0):
         add_spring_damper(model, (None, body), name=f"sb{sign}",
                           point_m=(0.0, sign * sb.half_spacing_m, sb.height_m), frame=eye,
                           law=side_bearing_law(w))
+    model.mbs.SetNodeParameter(body._node, "initialCoordinates", [0.0, 0.0, -delta, 0.0, 0.0, 0.0])
     record = []
     model.add_sampler(1e-3, lambda t: record.append((t, model.angular_velocity(body)[2])))
     model.solve(0.4)
     t, omega = (np.array(v) for v in zip(*record))
     slope = np.polyfit(t, omega, 1)[0]
-    weight = mass * G_MPS2
-    delta = (weight - 2 * sb.preload_n) / (cp.vertical_stiffness_n_per_m + 2 * sb.stiffness_n_per_m)
     f_cp = cp.vertical_stiffness_n_per_m * delta
     f_sb = sb.preload_n + sb.stiffness_n_per_m * delta
     moment = (2.0 / 3.0) * cp.friction * f_cp * cp.radius_m \
