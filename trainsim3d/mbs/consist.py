@@ -303,25 +303,17 @@ class Consist3d:
         return {key: np.array([r[key] for r in rows]) for key in rows[0]}
 
     def _state_at_failure(self) -> str:
-        """Where the model stood when the solve stopped: the body whose velocity departs most
-        from the consist's forward motion and the wheelset farthest off the track centre."""
+        """Where the wheelsets stood when the solve stopped: the one farthest off the track
+        centre (the element and body that moved in the failing step are named by the model's
+        own message, :meth:`~trainsim3d.mbs.system.MbsModel.failure_report`)."""
         model = self.model
         try:
-            worst_body, worst_dv = "", -1.0
-            tangent = self.lead_tangent()
-            for name, body in model.bodies.items():
-                v = model.velocity(body)
-                dv = float(np.linalg.norm(v - self.speed_mps * tangent))
-                if not math.isfinite(dv):
-                    return f"body '{name}' has a non-finite velocity"
-                if dv > worst_dv:
-                    worst_body, worst_dv = name, dv
             shifts = [(abs(self.rails.wheelset_relative_pose(model, ws)[0]), ws.body.name)
                       for w in self.wagons for ws in w.wheelsets]
             shift, ws_name = max(shifts)
-            return (f"largest departure from the forward motion: body '{worst_body}' "
-                    f"({worst_dv:.3g} m/s); largest wheelset lateral shift: '{ws_name}' "
-                    f"({1e3 * shift:.1f} mm)")
+            if not math.isfinite(shift):
+                return f"wheelset '{ws_name}' has a non-finite lateral position"
+            return f"largest wheelset lateral shift: '{ws_name}' ({1e3 * shift:.1f} mm)"
         except Exception:  # the state itself may be unreadable after a failure
             return "the state at the failure could not be read"
 

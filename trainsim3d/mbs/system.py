@@ -152,6 +152,7 @@ class MbsModel:
         self._in_hooks = False
         self._references: dict[int, np.ndarray] = {}
         self._node_index: dict[int, int] = {}
+        self._accepted: tuple | None = None
 
     def keep_alive(self, item) -> None:
         """Hold a reference for the model's lifetime (symbolic user functions' trees)."""
@@ -465,18 +466,86 @@ class MbsModel:
                 return name
         return "(a node that is not a named body)"
 
+    def failure_report(self) -> str:
+        """What moved in the step that failed: the body whose velocity and the connector
+        element whose force changed most from the last accepted state to the solver's last
+        iterate (both named), for the divergence message. Elements are evaluated at both
+        states (their committed per-step state is the same in both); the current state is
+        restored afterwards. Returns ``""`` when there is no accepted step to compare with or
+        the state cannot be read."""
+        if self._accepted is None:
+            return ""
+        t0, q0, v0 = self._accepted
+        sd = self._mbs.systemData
+        current = exu.ConfigurationType.Current
+        try:
+            q1, v1 = sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t()
+            elements = self._element_forces()
+            sd.SetODE2Coordinates(q0, configuration=current)
+            sd.SetODE2Coordinates_t(v0, configuration=current)
+            before = self._element_forces()
+            sd.SetODE2Coordinates(q1, configuration=current)
+            sd.SetODE2Coordinates_t(v1, configuration=current)
+        except Exception:  # the state itself may be unreadable after a failure
+            return ""
+        dv = np.asarray(v1, dtype=float) - np.asarray(v0, dtype=float)
+        worst_body, worst_dv = "", -1.0
+        for node, name in self._node_to_body.items():
+            idx = self._mbs.GetNodeODE2Index(node)
+            change = float(np.linalg.norm(dv[idx:idx + 3]))
+            if not math.isfinite(change):
+                change = math.inf
+            if change > worst_dv:
+                worst_body, worst_dv = name, change
+        parts = [f"in the failing step from t = {t0:.4f} s"]
+        if worst_body:
+            parts.append(f"the largest velocity change is of body '{worst_body}' "
+                         f"({worst_dv:.3g} m/s)")
+        jumps = []
+        for name, force in elements.items():
+            if name in before:
+                change = float(np.max(np.abs(force - before[name])))
+                jumps.append((change if math.isfinite(change) else math.inf, name))
+        if jumps:
+            change, name = max(jumps)
+            parts.append(f"the largest force change is of element '{name}' "
+                         f"({1e-3 * change:.4g} kN or kN m)")
+        return ", ".join(parts)
+
+    def _element_forces(self) -> dict[str, np.ndarray]:
+        """Force and torque (local axes) of every connector element with those outputs."""
+        out = {}
+        ovt = exu.OutputVariableType
+        for index in range(self._mbs.systemData.NumberOfObjects()):
+            obj = self._mbs.GetObject(index)
+            if not str(obj.get("objectType", "")).startswith("Connector"):
+                continue
+            try:
+                force = np.asarray(self._mbs.GetObjectOutput(index, ovt.ForceLocal), dtype=float)
+                torque = np.asarray(self._mbs.GetObjectOutput(index, ovt.TorqueLocal),
+                                    dtype=float)
+            except Exception:  # an element without these outputs
+                continue
+            out[str(obj.get("name", index))] = np.concatenate([force.ravel(), torque.ravel()])
+        return out
+
     def _pre_step(self, mbs, t_end: float) -> bool:
         t0 = t_end - self.settings.step_s
         if t0 <= self._last_step_start + 0.25 * self.settings.step_s:
             return True  # the same step repeated: hooks ran for it already
         self._last_step_start = t0
         self._steps_done += 1
+        sd = mbs.systemData
+        # the converged state this step starts from (what failure_report compares against)
+        q, q_t = np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t())
+        self._accepted = (t0, q, q_t)
         if self._steps_done % self.settings.check_finite_every == 0:
             bad = self._first_non_finite_body()
             if bad is not None:
                 self._failure = f"non-finite coordinates of body '{bad}'"
                 return False
         self._in_hooks = True
+        self._coordinates = (q, q_t)  # shared read-only by this step's hooks
         try:
             for interval, sampler in self._samplers:
                 k = round(t0 / interval)
@@ -533,8 +602,10 @@ class MbsModel:
             if bad is not None:
                 self._failure = f"non-finite coordinates of body '{bad}'"
         if self._failure is not None:
+            where = self.failure_report()
             raise SolverError(f"3-D solve diverged at t = {t_now:.4f} s: {self._failure} "
-                              f"(step {self.settings.step_s:g} s)")
+                              f"(step {self.settings.step_s:g} s)" + (f"; {where}" if where
+                                                                     else ""))
         for interval, sampler in self._samplers:
             k = round(t_now / interval)
             if abs(t_now - k * interval) < 0.5 * self.settings.step_s:

@@ -122,3 +122,36 @@ def test_generalized_force_torque_and_stop_request_follow_closed_form():
     assert model.position(body)[0] == pytest.approx(2.0 * t_end ** 2 / 8.0, rel=1e-6)
     assert model.angular_velocity(body)[2] == pytest.approx(3.0 * t_end / 6.0, rel=1e-6)
     assert model.reference_coordinates(body).shape == (6,)
+
+
+def test_newton_failure_names_the_element_whose_force_jumped():
+    """Two bodies on springs; from t = 0.02 s one element's law turns into a 1e9 N sign
+    switch on its vertical displacement (no root Newton can converge to): the divergence
+    message names that element and its body, not the other, calm one."""
+    from trainsim3d.mbs.connectors import add_spring_damper
+
+    model = MbsModel(settings=SolverSettings(step_s=1e-3, compiled_laws=False))
+    switched = [False]
+    calm = model.add_rigid_body("calm", mass_kg=10.0, inertia_kgm2=(1.0, 1.0, 1.0),
+                                position_m=(0.0, 0.0, 0.0))
+    wild = model.add_rigid_body("wild", mass_kg=10.0, inertia_kgm2=(1.0, 1.0, 1.0),
+                                position_m=(5.0, 0.0, 0.0))
+
+    def spring(d, phi, v, omega, ops):
+        return tuple(1e5 * float(x) for x in d) + tuple(1e3 * float(x) for x in phi)
+
+    def jumpy(d, phi, v, omega, ops):
+        out = list(spring(d, phi, v, omega, ops))
+        if switched[0]:
+            out[2] = 1e9 * (1.0 if float(d[2]) + 1e-3 >= 0.0 else -1.0)
+        return tuple(out)
+
+    add_spring_damper(model, (None, calm), name="calm_spring", point_m=(0.0, 0.0, 0.0),
+                      frame=np.eye(3), law=spring)
+    add_spring_damper(model, (None, wild), name="wild_spring", point_m=(5.0, 0.0, 0.0),
+                      frame=np.eye(3), law=jumpy)
+    model.add_pre_step(lambda t: switched.__setitem__(0, t >= 0.02))
+    with pytest.raises(SolverError) as info:
+        model.solve(0.1)
+    message = str(info.value)
+    assert "element 'wild_spring'" in message and "body 'wild'" in message, message
