@@ -68,11 +68,11 @@ def main() -> int:
     import trainsim3d.run_mixed as rm
 
     rm.build_mixed_3d = timed_build
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     run = run_mixed_scenario(sc, plots=False)
-    total = time.perf_counter() - started
+    total, cpu_total = time.perf_counter() - started, time.process_time() - cpu_started
     m = run.metrics
-    split = m["wall_split_s"]
+    split, cpu = m["wall_split_s"], m["cpu_split_s"]
     calls, contact_s = timers["contacts"]()
     n_ex, ex_s = timers["exchange"]
     simulated = m["settle_s"] + m["duration_s"]
@@ -80,15 +80,18 @@ def main() -> int:
           f"{m['window']['vehicles']}, {m['duration_s']:g} s in 3-D after a "
           f"{m['settle_s']:g} s settle; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} cores")
-    print(f"{'part':34s} {'wall s':>9s}")
+    print(f"{'part':34s} {'wall s':>9s} {'CPU s':>9s}")
     for name, key in (("1-D pass (whole run)", "1d_pass"),
                       ("1-D stepping to the window start", "1d_to_window"),
                       ("3-D build", "build_3d"), ("mixed run (settle + span)", "mixed_run")):
-        print(f"{name:34s} {split[key]:9.2f}")
-    print(f"{'  of it: contact user functions':34s} {contact_s:9.2f}   ({calls} calls)")
-    print(f"{'  of it: 1-D exchange':34s} {ex_s:9.2f}   ({n_ex} exchanges)")
-    print(f"{'total (limit 180, target 60)':34s} {total:9.2f}")
-    print(f"mixed run: {split['mixed_run'] / simulated:.2f} s wall per simulated s")
+        print(f"{name:34s} {split[key]:9.2f} {cpu[key]:9.2f}")
+    print(f"{'  of it: contact user functions':34s} {contact_s:9.2f}   ({calls} calls; timed "
+          "around each call, wall)")
+    print(f"{'  of it: 1-D exchange':34s} {ex_s:9.2f}   ({n_ex} exchanges, wall)")
+    print(f"{'total (limit 180, target 60)':34s} {total:9.2f} {cpu_total:9.2f}")
+    print(f"mixed run: {split['mixed_run'] / simulated:.2f} s wall, "
+          f"{cpu['mixed_run'] / simulated:.2f} CPU s per simulated s; load average now "
+          f"{os.getloadavg()[0]:.1f}")
     if args.no_alone:
         return 0
     from trainsim3d.mbs import build_consist
@@ -111,12 +114,14 @@ def main() -> int:
                             speed_mps=sc.start_speed_mps,
                             couplers=list(sc.model.connections[first:last]),
                             first_coupler=first + 1, brakes=brakes)
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     consist.run(m["duration_s"], output_interval_s=settings.output_interval_s)
-    alone = time.perf_counter() - t1
-    print(f"3-D window alone: build {t1 - t0:.2f} s, settle + span {alone:.2f} s "
-          f"({alone / simulated:.2f} s per simulated s)")
-    print(f"mixed / alone: {split['mixed_run'] / alone:.2f} (limit 1.3)")
+    alone, cpu_alone = time.perf_counter() - t1, time.process_time() - c1
+    print(f"3-D window alone: build {t1 - t0:.2f} s, settle + span {alone:.2f} s wall, "
+          f"{cpu_alone:.2f} CPU s ({cpu_alone / simulated:.2f} CPU s per simulated s)")
+    print(f"mixed / alone: {split['mixed_run'] / alone:.2f} wall, "
+          f"{cpu['mixed_run'] / cpu_alone:.2f} CPU (limit 1.3); load average now "
+          f"{os.getloadavg()[0]:.1f}")
     return 0
 
 

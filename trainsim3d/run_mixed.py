@@ -112,13 +112,13 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
     rule = window_rule_from_table(scenario.raw.get("window", {}), where=where)
     settings = scenario.track3d  # file values resolved by the scenario loader
     check_track3d_names(settings)
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     one_d = solve(scenario.model, scenario.controls, duration_s=scenario.duration_s,
                   start_position_m=scenario.start_position_m,
                   start_speed_mps=scenario.start_speed_mps, dt_s=scenario.dt_s,
                   output_interval_s=scenario.output_interval_s, progress=progress,
                   route_end_m=scenario.route.end_m)
-    t_1d = time.perf_counter()
+    t_1d, c_1d = time.perf_counter(), time.process_time()
     peaks, times = coupler_peaks(one_d, rule.force)
     window = select_window(rule, vehicle_kinds=[v.kind for v in scenario.model.vehicles],
                            coupler_peak_n=peaks, coupler_peak_time_s=times,
@@ -130,16 +130,16 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
                         start_position_m=scenario.start_position_m,
                         start_speed_mps=scenario.start_speed_mps, step_s=settings.step_s,
                         record_interval_s=scenario.output_interval_s, progress=progress)
-    t_lead = time.perf_counter()
+    t_lead, c_lead = time.perf_counter(), time.process_time()
     first, last = start.first, start.last
     rows = scenario.model.connections[first:last]
     mixed = build_mixed_3d(start, vehicles, scenario.route, settings=settings, rows=rows,
                            shoe_brakes=shoes)
-    t_build = time.perf_counter()
+    t_build, c_build = time.perf_counter(), time.process_time()
     span = window.end_s - window.start_s
     histories = mixed.consist.run(span, output_interval_s=settings.output_interval_s,
                                   progress=progress)
-    t_3d = time.perf_counter()
+    t_3d, c_3d = time.perf_counter(), time.process_time()
     # the 3-D vehicles are numbered from 1 in the histories; their consist places:
     histories["time_s"] = histories["time_s"] + window.start_s
     distance = histories["distance_m"]
@@ -181,6 +181,9 @@ def run_mixed_scenario(scenario, *, output_dir: str | Path | None = None,
         "wall_s": wall,
         "wall_split_s": {"1d_pass": t_1d - started, "1d_to_window": t_lead - t_1d,
                          "build_3d": t_build - t_lead, "mixed_run": t_3d - t_build},
+        # CPU time of this process (the machine may be shared: wall times include waiting)
+        "cpu_split_s": {"1d_pass": c_1d - cpu_started, "1d_to_window": c_lead - c_1d,
+                        "build_3d": c_build - c_lead, "mixed_run": c_3d - c_build},
         "code_version": {"trainsim3d": __version__, "git": git_revision(),
                          "exudyn": EXUDYN_VERSION, "python": platform.python_version()},
         "inputs": scenario.raw,

@@ -76,3 +76,28 @@ def test_boundary_forces_stay_in_the_1d_band(tmp_path):
     assert all(set(c) >= {"name", "source", "limit", "value", "pass"}
                for c in metrics["criteria"])
     assert np.all(np.isfinite(metrics["coupling"]["position_offset_m"]))
+
+
+@pytest.mark.slow
+def test_derailment_c70_r500_runs_past_its_old_stop(tmp_path):
+    """The C70 R 500 m derailment scenario, its 3-D span shortened to 4.5 s (the full one is
+    10 s): until the centre-plate friction became a per-step stick/slip law the mixed run
+    stopped 3.8 s into the coupled span (Newton swinging the leading plate's friction by
+    150 kN). It must now run the whole shortened span, with no wheel of the window lifted,
+    and give a physical peak Y/Q on the leading wheelset's outer wheel: measured 0.57 at
+    8.77 s in the full run (inside this span; its mean over the span is 0.10), so above 0.2
+    (a curve that loads the flange side at all) and below 1.2 (the Nadal limit of the LM
+    flange: beyond it the wheel would climb). About 1.5 CPU minutes (the full run: 140 CPU s
+    for the 1-D pass and 11 s of 3-D)."""
+    from trainsim3d.run_mixed import run_mixed_scenario
+
+    scenario = load_scenario(ROOT / "scenarios" / "derailment_c70_r500.toml",
+                             overrides={"window.end_s": 10.5})
+    run = run_mixed_scenario(scenario, plots=False)
+    assert run.metrics["duration_s"] == pytest.approx(4.5)
+    times = run.histories["time_s"]
+    assert times[-1] == pytest.approx(10.5, abs=0.01)
+    lead = next(w for w in run.metrics["wheels"]
+                if w["place"] == 5 and w["wheelset"] == 1 and w["outer"])
+    assert 0.2 < lead["max_derailment_coefficient"] < 1.2, lead
+    assert not any(w["wheel_lifted"] for w in run.metrics["wheels"])
