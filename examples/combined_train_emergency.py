@@ -5,7 +5,7 @@ Run as ``.venv/bin/python examples/combined_train_emergency.py``.
 
 The paper reports the test's maxima falling from the front towards the tail and its model within
 10 % of them; it gives neither the brake-signal arrangement of the combined train nor the
-figure's numbers. ``scenarios/main.toml`` states the arrangement we use: the train descends held
+figure's numbers. ``scenarios/combined_train_emergency.toml`` states the arrangement we use: the train descends held
 by the locomotives' electric brakes; at the emergency application the lead locomotive vents the
 brake pipe at once, the three radio-controlled remote locomotives vent it ``remote_delay_s``
 later, and the electric brakes drop out. This script runs that scenario under each signal
@@ -44,7 +44,7 @@ import numpy as np
 
 from trainsim3d.scenario import load_scenario, run_scenario
 
-SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "main.toml"
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "combined_train_emergency.toml"
 CASES = (("front", 0.0), ("locomotives", 0.0), ("locomotives", 1.0), ("locomotives", 2.0),
          ("locomotives", 3.0))
 START_OFFSETS_KMH = (0.0, 0.05, 0.10, 0.15, 0.20)

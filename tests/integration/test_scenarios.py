@@ -36,6 +36,23 @@ def test_every_scenario_runs(path):
     assert len(worst["ranking"]) == sc.model.n_vehicles - 1
 
 
+def test_main_job_is_the_curving_under_braking_run_with_a_shorter_span():
+    """scenarios/main.toml (``python3 bootstrap.py run``) is the curving-under-braking mixed
+    run with a 5 s 3-D span: every table but [meta] and the span's end as in
+    curving_under_braking_r300.toml, so the two cannot drift apart."""
+    import tomllib
+
+    main_job = tomllib.loads((ROOT / "scenarios" / "main.toml").read_text())
+    study = tomllib.loads((ROOT / "scenarios" / "curving_under_braking_r300.toml").read_text())
+    assert load_scenario(ROOT / "scenarios" / "main.toml").fidelity == "mixed"
+    for table in ("scenario", "brakes", "consist", "driving", "track3d"):
+        assert main_job[table] == study[table], table
+    span = main_job["window"]
+    assert span["end_s"] - span["start_s"] == 5.0
+    assert {k: v for k, v in span.items() if k != "end_s"} == \
+        {k: v for k, v in study["window"].items() if k != "end_s"}
+
+
 def test_run_command_writes_results(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(ROOT / "scenarios" / "passenger_emergency.toml"), "-o", str(out),

@@ -101,13 +101,13 @@ _spec.loader.exec_module(_combined)
 
 
 def test_seeds001_fig20_maxima_fall_from_front_to_tail():
-    """The shape of Fig. 20(a) with the main scenario's arrangement (remote venting 2 s after
-    the lead, electric brakes dropping out at the application).
+    """The shape of Fig. 20(a) with the combined-train scenario's arrangement (remote venting
+    2 s after the lead, electric brakes dropping out at the application).
 
     The slack dynamics are chaotic, so the shape is judged on the mean of three runs whose
     start speeds differ by 0.1 km/h; the measured scatter of one group's maximum is 4-14 kN
     (examples/combined_train_emergency.py), against steps of 35-100 kN between groups."""
-    scenario = load_scenario(ROOT / "scenarios" / "main.toml")
+    scenario = load_scenario(ROOT / "scenarios" / "combined_train_emergency.toml")
     assert scenario.model.brakes.remote_delay_s == 2.0  # the arrangement documented above
     maxima = _combined.ensemble_group_maxima_kn(scenario, "locomotives", 2.0,
                                                 offsets_kmh=(0.0, 0.1, 0.2)).mean(axis=0)
