@@ -24,6 +24,15 @@ window alone 13.2 s for the same settle and span (8.8 s per simulated second): r
 (limit 1.3). Extrapolated to the scenario's 30 s span: about 5.5 minutes, above the 3-minute
 limit. (Before that merge, at load 7.2, the mixed run cost 109 s per simulated second, about
 45 % of it in the brake shoes' ``numpy.cross`` calls.)
+
+Measured 2026-12-22 with ``--span 1`` (centre plate as a stick/slip law; load average 16 on 2
+cores, so CPU time is the measure): 1-D pass 0.53 CPU s, 1-D stepping to the window 0.37, 3-D
+build 6.6, mixed run (1 s settle + 1 s) 14.3 CPU s = 7.1 CPU s per simulated second, of it
+4.9 s (wall, timed around each call) in the contact user functions and 1.2 s in the 1-D
+exchange; the 3-D window alone 15.1 CPU s (7.5 per simulated second): ratio 0.95 in CPU time
+(limit 1.3). The main job (5 s span) measured 9.6 CPU s per simulated second over its 6 s;
+the 30 s span at 7-10 CPU s per simulated second is 3.8-5.2 CPU minutes: above the 3-minute
+limit (target 1 minute) even on an idle machine.
 """
 
 from __future__ import annotations

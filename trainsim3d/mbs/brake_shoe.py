@@ -281,6 +281,18 @@ class _ShoeLaw:
         mz = ax * fy - ay * fx
         return (-fx, -fy, -fz, -mx, -my, -mz)
 
+    def slip_factor(self, v, omega) -> float:
+        """``|s|^2 / max(|s|, v_reg)`` (m/s) of the shoe's sliding velocity ``s``: the shoe's
+        friction power is ``mu N`` times it (:meth:`forces`' friction is
+        ``-mu N s / max(|s|, v_reg)``; its power ``-f . s``), so one kinematics read gives the
+        power under any step's ``mu`` and ``N``."""
+        ax, _, az = self.arm
+        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        sy = float(v[1]) + wz * ax - wx * az
+        sz = float(v[2]) - wy * ax
+        squared = sy * sy + sz * sz
+        return squared / max(math.sqrt(squared), self.v_reg)
+
     def power_w(self, v, omega, friction) -> float:
         ax, _, az = self.arm
         wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
@@ -340,19 +352,19 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
     law_code = BLOCK_FRICTION_LAWS[brake.friction_law]
     step = model.settings.step_s
 
-    def power(kinematics) -> float:
-        total = 0.0
-        for law, (d, phi, v, omega) in zip(laws, kinematics):
-            _, friction, _ = law.forces(d, phi, v, omega)
-            total += law.power_w(v, omega, friction)
-        return total
+    def power(factors) -> float:
+        # mu N_side |s|^2 / max(|s|, v_reg) per shoe, with the step's N0, share and mu (the
+        # friction power of law.forces, law.power_w without building the force vectors)
+        return sum(state.mu * (state.normal_n + law.side_sign * state.share_n) * g
+                   for law, g in zip(laws, factors))
 
     def update(t_s: float) -> None:
         kinematics = [_kinematics(model, obj) for obj in elements]
+        factors = [law.slip_factor(k[2], k[3]) for law, k in zip(laws, kinematics)]
         # work of the step just finished: trapezoid of the power at its two ends (the power
         # at its end with its forces, before they change)
         if t_s > 0.0:
-            state.work_j += 0.5 * (state.power_w + power(kinematics)) * step
+            state.work_j += 0.5 * (state.power_w + power(factors)) * step
         fraction = signal.step(t_s, step)
         state.normal_n = fraction * signal.level * brake.block_force_max_n
         # the beam floats along the track: only the difference of the two approaches loads
@@ -365,7 +377,7 @@ def add_brake_shoes(model: MbsModel, wheelset: WheelsetHandle, *,
                                         brake.friction_constant))
         if compiled is not None:
             compiled.copy_from(state)
-        state.power_w = power(kinematics)  # the start of the new step, with its forces
+        state.power_w = power(factors)  # the start of the new step, with its forces
 
     model.add_pre_step(update)
     return BrakeShoeHandle(wheelset=wheelset, side_frames=tuple(side_frames),

@@ -147,3 +147,24 @@ def test_brake_signal_and_bad_input():
         BrakeSignal([], apply_rate_per_s=1.0, release_rate_per_s=1.0, filling_curve="cubic")
     with pytest.raises(InputError, match="friction law"):
         ShoeBrake(block_force_max_n=1.0, blocks=8, friction_law="wood")
+
+
+def test_slip_factor_gives_the_power_of_the_shoe_forces():
+    """The per-step power ``mu N |s|^2 / max(|s|, v_reg)`` (the update's fast form) equals the
+    friction power ``-f . s`` of the law's own force vector, for sliding speeds below and
+    above the regularisation speed (round-off: 1e-12 of the power)."""
+    from trainsim3d.mbs.brake_shoe import _ShoeLaw, _ShoeState
+
+    rng = np.random.default_rng(11)
+    data = BrakeShoeData(beam_contact_stiffness_n_per_m=K_C, regularisation_speed_mps=0.01)
+    state = _ShoeState()
+    for _ in range(30):
+        state.normal_n, state.share_n, state.mu = rng.uniform(0, 2e4), rng.uniform(-5e3, 5e3), 0.3
+        law = _ShoeLaw(state, side_sign=rng.choice([-1.0, 1.0]), inward_sign=rng.choice([-1.0, 1.0]),
+                       radius_m=RADIUS_M, half_spacing_m=HALF_M, data=data)
+        scale = 10.0 ** rng.uniform(-4, 1)
+        v, omega = rng.normal(0, scale, 3), rng.normal(0, scale, 3)
+        normal, friction, _ = law.forces(np.zeros(3), np.zeros(3), v, omega)
+        reference = law.power_w(v, omega, friction)
+        fast = state.mu * normal * law.slip_factor(v, omega)
+        assert fast == pytest.approx(reference, rel=1e-12, abs=1e-12)
