@@ -25,7 +25,10 @@ import numpy as np
 
 from trainsim3d.errors import InputError
 from trainsim3d.metrics.wheel_rail import (derailment_coefficient, sliding_mean_distance,
-                                           unloading_rate)
+                                           sliding_mean_time, unloading_rate)
+
+MAX_SAMPLE_FOR_50MS_S = 0.01
+"""Coarsest sampling at which a 50 ms sliding mean is taken (at least five samples a window)."""
 
 WHEEL_COLUMN = re.compile(r"^v(\d+)_ws(\d+)_(left|right)_(Q|Y)_kN$")
 
@@ -50,7 +53,17 @@ def wheel_maxima(histories: Mapping[str, np.ndarray], *, distance_m=None,
     """One ``metrics.json`` wheel entry per wheel of *histories*.
 
     ``outer_side`` (``"left"``/``"right"``) marks the outer rail of the run's curve, if any.
+    With ``distance_m`` the entries carry the 2 m sliding mean of Y/Q (EN 14363); with a
+    ``time_s`` history sampled at least every :data:`MAX_SAMPLE_FOR_50MS_S` the 50 ms sliding
+    mean (AAR M-1001 Chapter XI); a coarser record does not resolve 50 ms, and the metric is
+    left out (the criterion then says "not judged", never a silent pass).
     """
+    time_s = histories.get("time_s")
+    fine_time = None
+    if time_s is not None:
+        t = np.asarray(time_s, dtype=float)
+        if t.size >= 2 and float(np.max(np.diff(t))) <= MAX_SAMPLE_FOR_50MS_S * (1 + 1e-9):
+            fine_time = t
     entries = []
     for vehicle, wheelset, side in wheel_columns(histories):
         base = f"v{vehicle}_ws{wheelset}"
@@ -74,5 +87,8 @@ def wheel_maxima(histories: Mapping[str, np.ndarray], *, distance_m=None,
             entry["max_derailment_coefficient_2m"] = float(
                 sliding_mean_distance(dc, np.asarray(distance_m, dtype=float),
                                       window_m=2.0).max())
+        if fine_time is not None:
+            entry["max_derailment_coefficient_50ms"] = float(
+                sliding_mean_time(dc, fine_time, window_s=0.05).max())
         entries.append(entry)
     return entries

@@ -43,3 +43,21 @@ def test_incomplete_wheel_is_named():
     del h["v1_ws1_left_Y_kN"]
     with pytest.raises(InputError, match="v1_ws1_left has only a Q column"):
         wheel_columns(h)
+
+
+def test_50ms_mean_of_a_single_sample_spike_and_its_absence_on_a_coarse_record():
+    # 5 ms samples, Q 100 kN on both wheels, the right wheel's Y/Q 0.1 everywhere but one
+    # sample of 0.9: a centred 50 ms window at 5 ms holds 11 samples, so its largest mean is
+    # (10 x 0.1 + 0.9) / 11 (closed form), far below the raw 0.9
+    t = np.arange(0.0, 0.5 + 1e-12, 0.005)
+    y = np.full_like(t, 10.0)
+    y[50] = 90.0
+    h = {"time_s": t, "v1_ws1_left_Q_kN": np.full_like(t, 100.0),
+         "v1_ws1_right_Q_kN": np.full_like(t, 100.0), "v1_ws1_left_Y_kN": np.full_like(t, 5.0),
+         "v1_ws1_right_Y_kN": y}
+    right = wheel_maxima(h)[1]
+    assert right["max_derailment_coefficient"] == pytest.approx(0.9)
+    assert right["max_derailment_coefficient_50ms"] == pytest.approx((10 * 0.1 + 0.9) / 11)
+    # sampled every 0.1 s a 50 ms window holds one sample: the metric is not given
+    coarse = {k: v[::20] for k, v in h.items()}
+    assert "max_derailment_coefficient_50ms" not in wheel_maxima(coarse)[1]
