@@ -37,6 +37,9 @@ class LongitudinalResult:
     energy_j: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
     extremes: np.ndarray | None = None
+    # saved states (output sample index -> longitudinal.state.TrainState) to restart from,
+    # when the solver was asked for them (solve(..., checkpoint_every=...))
+    checkpoints: dict | None = field(default=None, repr=False, compare=False)
 
     @property
     def n_vehicles(self) -> int:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -122,10 +123,21 @@ def check_run_size(*, n_vehicles: int, steps: int, samples: int) -> None:
                          "vehicle-steps; choose a larger time step or a shorter duration")
 
 
+@dataclass(frozen=True, eq=False)
+class Restart:
+    """Where a run resumes: the run *result* it shares its beginning with (solved with
+    ``checkpoint_every``), and the output *sample* of that run whose saved state
+    (``result.checkpoints[sample]``) the new run starts from."""
+
+    result: LongitudinalResult
+    sample: int
+
+
 def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, duration_s: float,
           start_position_m: float, start_speed_mps: float, dt_s: float | None = None,
           output_interval_s: float = 0.5, progress: bool = False,
-          route_end_m: float = math.inf) -> LongitudinalResult:
+          route_end_m: float = math.inf, checkpoint_every: int = 0,
+          restart: Restart | None = None) -> LongitudinalResult:
     """Simulate the train for ``duration_s`` seconds.
 
     The train starts with the lead vehicle's centre at ``start_position_m``, every vehicle at
@@ -135,6 +147,20 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
     ``output_interval_s``, and once more at the end when the duration is not a whole number
     of sample intervals, so the run always reaches ``duration_s`` (to within half a step).
     Every coupler's extreme forces are tracked at every step (``result.extremes``).
+
+    ``checkpoint_every`` (samples, 0: none): the state after every that many output samples
+    is kept in ``result.checkpoints`` (sample index -> :class:`~trainsim3d.longitudinal.state.TrainState`), so that a run
+    which differs from this one only from some moment on can start there (``restart``).
+
+    ``restart`` (:class:`Restart`): the run's samples up to ``restart.sample`` are those of
+    ``restart.result`` and the integration continues from its saved state there. That is the
+    same computation as the run from t = 0 (the kernel is deterministic, and the state holds
+    everything a step reads: positions, speeds, brake and coupler states, work account,
+    extremes, brake cursors, controls; the search hints only speed up look-ups) *provided*
+    that the model, controls, step and output interval are those of ``restart.result`` up to
+    that moment: the caller asserts it (e.g. a zone that no vehicle has entered yet,
+    :func:`trainsim3d.validation.replay.replay`); the step, output sampling and train size
+    are checked here.
 
     Raises :class:`SolverError` if the solution diverges or the lead vehicle passes
     ``route_end_m`` (the end of the route: beyond it the track would be made up), and
@@ -180,14 +206,37 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
         rec_b[j] = state.air_brake_n
         rec_bf[j] = state.brake_fraction
 
-    record(0)
+    j_first = 1
     total = 0
+    if restart is not None:
+        ref = restart.result
+        j0 = int(restart.sample)
+        saved = (ref.checkpoints or {}).get(j0)
+        if saved is None or ref.dt_s != dt or ref.t_s.shape[0] != n_out \
+                or ref.position_m.shape[1] != n \
+                or ref.settings.get("output_interval_s") != out_dt or j0 > n_full:
+            raise InputError(f"restart at sample {j0}: the run to restart from has no saved "
+                             f"state there, or another step, sampling or train (dt "
+                             f"{ref.dt_s:g} s against {dt:g} s, {ref.t_s.shape[0]} samples "
+                             f"against {n_out}, {ref.position_m.shape[1]} vehicles against {n})")
+        state = saved.copy()
+        for dst, src in ((rec_t, ref.t_s), (rec_x, ref.position_m), (rec_v, ref.speed_mps),
+                         (rec_f, ref.coupler_force_n), (rec_tr, ref.traction_n),
+                         (rec_b, ref.air_brake_n), (rec_bf, ref.brake_fraction)):
+            dst[:j0 + 1] = src[:j0 + 1]
+        j_first = j0 + 1
+        total = j0 * steps_per_output
+    else:
+        record(0)
+    checkpoints = {}
+    if checkpoint_every > 0:
+        checkpoints[j_first - 1] = state.copy()
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=n_out - 1, unit="sample", desc="1-D pass", leave=False, delay=2.0)
-    for j in range(1, n_out):
+    for j in range(j_first, n_out):
         remaining = steps_per_output if j <= n_full else tail_steps
         while remaining > 0:
             ctl = state.controls
@@ -217,6 +266,8 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
                               f"{route_end_m / 1e3:.3f}) at t = {state.t_s:.1f} s, before the "
                               f"run's {duration_s:g} s: the route is shorter than the run")
         record(j)
+        if checkpoint_every > 0 and j % checkpoint_every == 0 and j <= n_full:
+            checkpoints[j] = state.copy()
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -234,4 +285,4 @@ def solve(model: TrainModel, controls: list[ControlEvent] | tuple = (), *, durat
                   "simulated_s": float(rec_t[-1]), "start_position_m": start_position_m,
                   "start_speed_mps": start_speed_mps, "grade_sampling": model.grade_sampling,
                   "brake_system": model.brakes.system},
-        extremes=state.extremes.copy())
+        extremes=state.extremes.copy(), checkpoints=checkpoints or None)
