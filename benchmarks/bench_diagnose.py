@@ -5,10 +5,19 @@ the same train and route hiding a running-resistance error; prints run, vehicles
 candidates, simulations (fitting-step + solver-step), wall seconds, CPU seconds (this process
 and its worker processes) and the chosen cause, and the load average before and after.
 Target: under 1 minute of wall time each on the project machine (2 cores) when it is quiet;
-on a shared machine the CPU seconds are the figure that predicts it (about half of them is the
-wall time with both cores to itself, the fits running in two processes).
+on a shared machine the CPU seconds are the figure that predicts it (the quiet-machine wall
+time has been about CPU / 1.6 with two worker processes).
 
-    .venv/bin/python benchmarks/bench_diagnose.py [--only sample]
+After each run a table gives the simulations per step (``fit``: the fitting step, ``fine``:
+the solver's own step) and per what was simulated (the nominal model, a cause, or a cause on
+top of the chosen one): their number, how many restarted from a saved nominal state (zone
+causes: :func:`trainsim3d.validation.replay.replay`), their CPU seconds (in whichever process
+ran them) and the record seconds actually integrated.
+
+``--profile``: the first run once more in one process under cProfile (the 20 functions of
+largest cumulative time).
+
+    .venv/bin/python benchmarks/bench_diagnose.py [--only sample] [--profile]
 """
 
 from __future__ import annotations
@@ -39,6 +48,8 @@ def cpu_s() -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", choices=("sample", "synthetic"), default=None)
+    parser.add_argument("--profile", action="store_true",
+                        help="profile the first run in one process (cProfile)")
     args = parser.parse_args()
     base = load_measured_run(SAMPLE)
     # warm the numba cache so that compilation is not timed
@@ -76,11 +87,43 @@ def main() -> None:
               f" km/h, coupler_A {data['baseline']['coupler_A_rmse_kN']:.1f} -> "
               f"{data['extended']['coupler_A_rmse_kN']:.1f} kN, gain {data['gain_pct']:.1f} %",
               flush=True)
+        print_simulation_log(d.simulation_log)
     widths = [max(len(str(r[i])) for r in rows + [header]) for i in range(len(header))]
     print("  ".join(h.ljust(w) for h, w in zip(header, widths)))
     for r in rows:
         print("  ".join(str(c).ljust(w) for c, w in zip(r, widths)))
+    if args.profile and runs:
+        import cProfile
+        import pstats
+
+        profile = cProfile.Profile()
+        cpu0 = time.process_time()
+        profile.enable()
+        d = diagnose(runs[0][1], workers=1)
+        profile.disable()
+        print(f"\nprofile of {runs[0][0]} in one process: {time.process_time() - cpu0:.1f} CPU s, "
+              f"load {os.getloadavg()[0]:.1f}")
+        print_simulation_log(d.simulation_log)
+        pstats.Stats(profile).sort_stats("cumulative").print_stats(20)
     tmp.cleanup()
+
+
+def print_simulation_log(log: dict) -> None:
+    """Simulations per step and per what was simulated (Diagnosis.simulation_log)."""
+    header = ("step", "simulated", "sims", "restarted", "cpu_s", "cpu_s_per_sim",
+              "record_s_integrated")
+    rows = [(step, what, v[0], v[1], f"{v[2]:.1f}", f"{v[2] / max(v[0], 1):.2f}", f"{v[3]:.0f}")
+            for (step, what), v in sorted(log.items())]
+    for step in ("fit", "fine"):
+        part = [v for (s, _), v in log.items() if s == step]
+        rows.append((step, "all", sum(v[0] for v in part), sum(v[1] for v in part),
+                     f"{sum(v[2] for v in part):.1f}",
+                     f"{sum(v[2] for v in part) / max(sum(v[0] for v in part), 1):.2f}",
+                     f"{sum(v[3] for v in part):.0f}"))
+    widths = [max(len(str(r[i])) for r in rows + [header]) for i in range(len(header))]
+    print("  " + "  ".join(h.ljust(w) for h, w in zip(header, widths)))
+    for r in rows:
+        print("  " + "  ".join(str(c).ljust(w) for c, w in zip(r, widths)))
 
 
 if __name__ == "__main__":

@@ -149,6 +149,9 @@ class Diagnosis:
     ambiguous: bool = False
     confounded: tuple = ()  # ({"cause", "parameters", "explanation", ...}, ...) when ambiguous
     separating_evidence: tuple = ()  # ({"kind", "text", ...}, ...) when ambiguous
+    # per (step "fit" or "fine", what was simulated): [simulations, of which restarted from a
+    # saved nominal state, CPU s, record seconds simulated] (Evaluator.log, workers included)
+    simulation_log: dict = field(default_factory=dict)
 
     @property
     def extensions(self) -> tuple:
@@ -189,6 +192,10 @@ class Diagnosis:
                         "uncertainty": MARGIN_METHOD},
             "confounded_causes": list(self.confounded),
             "separating_evidence": list(self.separating_evidence),
+            "simulations_by_kind": [
+                {"step": step, "simulated": what, "simulations": v[0], "restarted": v[1],
+                 "cpu_s": v[2], "record_s_simulated": v[3]}
+                for (step, what), v in sorted(self.simulation_log.items())],
         }
 
 
@@ -277,21 +284,41 @@ def default_workers() -> int:
     return max(1, min(os.cpu_count() or 1, 4))
 
 
-def _pool(workers: int) -> ProcessPoolExecutor:
+_SHARED: dict = {}  # in a worker process: the nominal simulations of the parent's evaluator
+
+
+def _receive(shared: dict) -> None:
+    _SHARED.clear()
+    _SHARED.update(shared)
+
+
+def _pool(workers: int, ev: Evaluator | None = None) -> ProcessPoolExecutor:
     """Worker processes for the fits (forked where the platform allows: the workers then
-    share the compiled kernels already loaded)."""
+    share the compiled kernels already loaded). Each worker receives *ev*'s nominal
+    simulations (:meth:`Evaluator.nominal_results`) and its solver-step ones once: the
+    workers' evaluators start from them instead of simulating them again (the polish on the
+    whole record starts where the confirmation ended), and restart zone causes from the
+    nominal runs' saved states."""
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method))
+    shared = {**ev.solver_step_results(), **ev.nominal_results()} if ev is not None else {}
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method),
+                               initializer=_receive, initargs=(shared,))
+
+
+def _worker_evaluator(run, block_s, sigma) -> Evaluator:
+    ev = Evaluator(run, block_s=block_s, sigma=sigma)
+    ev.add_solver_step_results(_SHARED)
+    return ev
 
 
 def _fit_in_worker(args) -> tuple:
     run, block_s, sigma, cause, base = args
-    ev = Evaluator(run, block_s=block_s, sigma=sigma)
+    ev = _worker_evaluator(run, block_s, sigma)
     fit = fit_candidate(cause, ev, base)
     # the fitted model's simulation goes back with the fit (the ranking margin reads it)
     shared = ev.cached_results([tuple(base) + (Extension(cause, fit.parameters),)],
                                fine=fit.fine)
-    return fit, ev.simulations, ev.fine_simulations, shared
+    return fit, ev.simulations, ev.fine_simulations, shared, ev.log
 
 
 def _fit_all(ev: Evaluator, causes, base=(), *, workers: int, block_s: float, say) -> list:
@@ -325,14 +352,21 @@ def _fit_all(ev: Evaluator, causes, base=(), *, workers: int, block_s: float, sa
     # is a short one
     order = sorted(pooled, key=lambda i: (CAUSES[causes[i]].fit_cost, i))
     tasks = [(ev.run, block_s, dict(ev.sigma), causes[i], tuple(base)) for i in order]
-    with _pool(min(workers, len(pooled))) as pool:
+    with _pool(min(workers, len(pooled)), ev) as pool:
         done = list(pool.map(_fit_in_worker, tasks))
-    for i, (fit, sims, fine_sims, shared) in zip(order, done):
+    for i, (fit, sims, fine_sims, shared, log) in zip(order, done):
         out[i] = fit
         ev.add_solver_step_results(shared)
+        ev.merge_log(log)
         ev.simulations += sims
         ev.fine_simulations += fine_sims
     return out
+
+
+def _is_zone_cause(cause: str) -> bool:
+    """A cause acting over a stretch of line only (its simulations restart from the nominal
+    run's saved states)."""
+    return "from_km" in CAUSES[cause].parameter_names
 
 
 def _confirm(ev: Evaluator, fit: CandidateFit) -> tuple[dict, dict]:
@@ -348,9 +382,9 @@ def _confirm(ev: Evaluator, fit: CandidateFit) -> tuple[dict, dict]:
 
 def _confirm_in_worker(args) -> tuple:
     run, block_s, sigma, fit = args
-    ev = Evaluator(run, block_s=block_s, sigma=sigma)
+    ev = _worker_evaluator(run, block_s, sigma)
     polished, j = _confirm(ev, fit)
-    return polished, j, ev.simulations, ev.fine_simulations, ev.solver_step_results()
+    return polished, j, ev.simulations, ev.fine_simulations, ev.solver_step_results(), ev.log
 
 
 def _confirm_all(ev: Evaluator, ranked_fits, *, workers: int, block_s: float) -> tuple:
@@ -364,16 +398,21 @@ def _confirm_all(ev: Evaluator, ranked_fits, *, workers: int, block_s: float) ->
     fits = [r.fit for r in ranked_fits]
     if workers <= 1 or not fits:
         return _fine_objectives(ev, ()), [_confirm(ev, f) for f in fits]
-    with _pool(min(workers, len(fits))) as pool:
+    if any(_is_zone_cause(f.cause) for f in fits):
+        # a zone cause restarts from the nominal solver-step run's saved states: simulate it
+        # first, so that the workers receive it
+        ev.simulate_fine(())
+    with _pool(min(workers, len(fits)), ev) as pool:
         futures = [pool.submit(_confirm_in_worker, (ev.run, block_s, dict(ev.sigma), f))
                    for f in fits]
         nominal = _fine_objectives(ev, ())
         done = [f.result() for f in futures]
     out = []
-    for polished, j, sims, fine_sims, cached in done:
+    for polished, j, sims, fine_sims, cached, log in done:
         ev.simulations += sims
         ev.fine_simulations += fine_sims
         ev.add_solver_step_results(cached)
+        ev.merge_log(log)
         out.append((polished, j))
     return nominal, out
 
@@ -389,10 +428,10 @@ def _polish(ev: Evaluator, fit: CandidateFit, start_fit: CandidateFit) -> dict:
 
 def _polish_in_worker(args) -> tuple:
     run, block_s, sigma, fit, start_fit = args
-    ev = Evaluator(run, block_s=block_s, sigma=sigma)
+    ev = _worker_evaluator(run, block_s, sigma)
     params = _polish(ev, fit, start_fit)
     shared = ev.cached_results([(Extension(fit.cause, params),)], fine=True)
-    return params, ev.simulations, ev.fine_simulations, shared
+    return params, ev.simulations, ev.fine_simulations, shared, ev.log
 
 
 def _polish_and_second_stage(ev: Evaluator, fit, start_fit, others, stage_ext, *,
@@ -404,15 +443,16 @@ def _polish_and_second_stage(ev: Evaluator, fit, start_fit, others, stage_ext, *
         params = _polish(ev, fit, start_fit)
         return params, _fit_all(ev, others, stage_ext, workers=workers, block_s=block_s,
                                 say=lambda text: None)
-    with _pool(1) as pool:
+    with _pool(1, ev) as pool:
         future = pool.submit(_polish_in_worker, (ev.run, block_s, dict(ev.sigma), fit,
                                                  start_fit))
         second = _fit_all(ev, others, stage_ext, workers=max(workers - 1, 1),
                           block_s=block_s, say=lambda text: None)
-        params, sims, fine_sims, shared = future.result()
+        params, sims, fine_sims, shared, log = future.result()
     ev.simulations += sims
     ev.fine_simulations += fine_sims
     ev.add_solver_step_results(shared)
+    ev.merge_log(log)
     return params, second
 
 
@@ -622,4 +662,5 @@ def diagnose(run: MeasuredRun, *, candidates=DEFAULT_CANDIDATES, block_s: float 
         wall_s=time.perf_counter() - start, pointwise_gain_pct=pointwise_gain,
         jitter_gain_pct=jitter_gain, runner_up=runner, ranking_margin=margin,
         margin_sigma=margin_sigma, margin_step=margin_step, ambiguous=ambiguous, confounded=confounded_with,
-        separating_evidence=evidence)
+        separating_evidence=evidence,
+        simulation_log={k: list(v) for k, v in ev.log.items()})

@@ -15,6 +15,8 @@ residuals have a floor no parameter removes; the jitter level per block does con
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from trainsim3d.longitudinal.solver import stable_step_s
@@ -75,6 +77,9 @@ class Evaluator:
         self.record_jitter = jitter_power(force, self.block, window=self.jitter_window)
         self.simulations = 0
         self.fine_simulations = 0
+        # per (step, what was simulated): [simulations, of which restarted, CPU s, simulated
+        # record s] (what :func:`simulation_log` reports; workers' logs are merged in)
+        self.log: dict = {}
         self._cache: dict = {}
         self._steps: dict = {}
 
@@ -88,11 +93,31 @@ class Evaluator:
                                               changes=ModelChanges(damping_scale=scale))
         return self._steps[key]
 
+    def _replay(self, extensions: tuple, *, fine: bool) -> ReplayResult:
+        """One simulation: the nominal model's is kept to restart others from (a run that
+        only adds fault or adhesion zones starts from its state saved before a locomotive
+        reaches them: :func:`~trainsim3d.validation.replay.replay`, the same numbers as the
+        run from t = 0)."""
+        kind = "fine" if fine else "fit"
+        bases = tuple(v for k, v in self._cache.items()
+                      if (k[:1] == ("fine",)) == fine and v.restart_base is not None)
+        cpu = time.process_time()
+        sim = replay(self.run, extensions, dt_s=None if fine else self.step_s(extensions),
+                     keep_checkpoints=not extensions, restart_from=bases)
+        entry = self.log.setdefault((kind, "+".join(e.cause for e in extensions) or "nominal"),
+                                    [0, 0, 0.0, 0.0])
+        t = sim.time_s
+        entry[0] += 1
+        entry[1] += sim.restarted_at_s > t[0]
+        entry[2] += time.process_time() - cpu
+        entry[3] += float(t[-1] - max(sim.restarted_at_s, t[0]))
+        return sim
+
     def simulate(self, extensions=()) -> ReplayResult:
         extensions = tuple(extensions)
         key = _key(extensions)
         if key not in self._cache:
-            self._cache[key] = replay(self.run, extensions, dt_s=self.step_s(extensions))
+            self._cache[key] = self._replay(extensions, fine=False)
             self.simulations += 1
         return self._cache[key]
 
@@ -101,9 +126,22 @@ class Evaluator:
         extensions = tuple(extensions)
         key = ("fine",) + _key(extensions)
         if key not in self._cache:
-            self._cache[key] = replay(self.run, extensions)
+            self._cache[key] = self._replay(extensions, fine=True)
             self.fine_simulations += 1
         return self._cache[key]
+
+    def nominal_results(self) -> dict:
+        """The cached nominal simulations (both steps) with their saved states, to hand to
+        another evaluator of the same run (:meth:`add_solver_step_results`) so that it
+        neither simulates them again nor restarts without them."""
+        return {k: v for k, v in self._cache.items() if k in ((), ("fine",))}
+
+    def merge_log(self, log: dict) -> None:
+        """Add another evaluator's :attr:`log` (a worker's) to this one's."""
+        for key, values in log.items():
+            entry = self.log.setdefault(key, [0, 0, 0.0, 0.0])
+            for i, v in enumerate(values):
+                entry[i] += v
 
     def solver_step_results(self) -> dict:
         """The cached solver-step simulations (to hand to another evaluator of the same run)."""
@@ -116,8 +154,9 @@ class Evaluator:
         return {k: self._cache[k] for k in keys if k in self._cache}
 
     def add_solver_step_results(self, results: dict) -> None:
-        """Take over solver-step simulations made by another evaluator of the same run
-        (not counted again: the other evaluator counted them)."""
+        """Take over simulations made by another evaluator of the same run (solver-step ones,
+        or the nominal ones of :meth:`nominal_results`; not counted again: the other
+        evaluator counted them)."""
         for key, value in results.items():
             self._cache.setdefault(key, value)
 

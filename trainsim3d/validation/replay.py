@@ -19,7 +19,8 @@ from trainsim3d.longitudinal.model import (BrakeSpec, BrakeSystem, TractionSpec,
                                            VehicleSpec, Zone, build_connections,
                                            linear_slack_row)
 from trainsim3d.longitudinal.profile import route_profile
-from trainsim3d.longitudinal.solver import solve, stable_step_s
+from trainsim3d.longitudinal.result import LongitudinalResult
+from trainsim3d.longitudinal.solver import Restart, solve, stable_step_s
 from trainsim3d.units import G_MPS2, mps_to_kmh
 from trainsim3d.validation.package import MeasuredRun
 
@@ -29,6 +30,11 @@ BRAKE_SPEED_REGULARISATION_MPS = 0.3  # declared model: b F_max min(1, v / 0.3 m
 # before it allocates them (the record's sampling or span is then not a trial run's)
 OUTPUT_ARRAYS = 6
 MAX_OUTPUT_BYTES = 2e9
+# a run kept to restart others from saves its state every this many seconds of record
+CHECKPOINT_EVERY_S = 10.0
+# a zone counts as possibly entered once a vehicle it acts on comes within this distance
+# (besides its largest speed times one output interval: the positions between samples)
+RESTART_MARGIN_M = 10.0
 
 
 @dataclass
@@ -157,6 +163,9 @@ class ReplayResult:
     # every coupler's force (kN, columns front to rear) at the recorded times, only when
     # asked for (``replay(..., all_couplers=True)``: what a second instrumented coupler sees)
     coupler_forces_kn: np.ndarray | None = None
+    # the run kept to restart others from (replay(..., keep_checkpoints=True))
+    restart_base: RestartBase | None = field(default=None, repr=False, compare=False)
+    restarted_at_s: float = 0.0  # record time this run was restarted from (0: from the start)
 
     def columns(self) -> dict:
         return {"time_s": self.time_s, "distance_km": self.distance_km,
@@ -168,10 +177,68 @@ class ReplayResult:
                    comments="", fmt=["%.2f", "%.6f", "%.4f", "%.3f"])
 
 
+@dataclass(frozen=True, eq=False)
+class RestartBase:
+    """A replay kept to restart others from: its model changes, step, end time, locomotives
+    and the solver's result with the states saved every ``CHECKPOINT_EVERY_S``."""
+
+    changes: ModelChanges
+    dt_s: float
+    t_end_s: float
+    locomotives: tuple
+    result: LongitudinalResult
+
+
+def _new_zones(base: ModelChanges, changes: ModelChanges, locomotives) -> list | None:
+    """The zones *changes* adds to *base* as ``(vehicle indices, from_m)``, when that is all
+    it changes (else None): only then is the run of *changes* the run of *base* until a
+    vehicle of a new zone reaches its start (the 1-D kernel applies a fault or an adhesion
+    cap to vehicle i only while ``from_m <= x_i <= to_m``)."""
+    for name in ("offset_km", "damping_scale", "resistance_scale", "mass_scale",
+                 "propagation_speed_mps"):
+        if getattr(base, name) != getattr(changes, name):
+            return None
+    nf, na = len(base.faults), len(base.adhesion)
+    if changes.faults[:nf] != base.faults or changes.adhesion[:na] != base.adhesion:
+        return None
+    zones = [((int(v),), a * 1000.0) for v, a, _ in changes.faults[nf:]]
+    zones += [(tuple(locomotives), a * 1000.0) for _, a, _ in changes.adhesion[na:]]
+    return zones
+
+
+def restart_sample(base: RestartBase, zones) -> int:
+    """Latest saved sample of *base* before which no vehicle of *zones* (``(vehicle indices,
+    from_m)``) can have reached its zone: every step up to it saw those vehicles more than
+    ``RESTART_MARGIN_M`` plus their largest speed times one output interval short of the
+    zone's start (0 when none, or no zones)."""
+    res = base.result
+    if not zones or not res.checkpoints:
+        return 0
+    interval = float(res.settings["output_interval_s"])
+    safe = np.ones(res.t_s.shape[0], dtype=bool)
+    for vehicles, from_m in zones:
+        cols = list(vehicles)
+        reach = np.maximum.accumulate(np.max(res.position_m[:, cols], axis=1)) \
+            + np.maximum.accumulate(np.max(np.abs(res.speed_mps[:, cols]), axis=1)) * interval
+        safe &= reach + RESTART_MARGIN_M < from_m
+    # sample j is safe when every sample up to j + 1 is (the steps into sample j + 1 are
+    # recomputed, the ones before it are not)
+    ok = np.logical_and.accumulate(np.concatenate([safe[1:], [False]]))
+    usable = [j for j in res.checkpoints if j < ok.size and ok[j]]
+    return max(usable, default=0)
+
+
 def replay(run: MeasuredRun, extensions=(), *, dt_s: float | None = None,
-           until_s: float | None = None, all_couplers: bool = False) -> ReplayResult:
+           until_s: float | None = None, all_couplers: bool = False,
+           keep_checkpoints: bool = False, restart_from=()) -> ReplayResult:
     """Simulate the package (declared model + *extensions*) at its recorded times
-    (``all_couplers``: every coupler's force too, not only the instrumented one's)."""
+    (``all_couplers``: every coupler's force too, not only the instrumented one's).
+
+    ``keep_checkpoints``: keep the run (``result.restart_base``) for others to restart from.
+    ``restart_from``: replays kept so; if *extensions* only add fault or adhesion zones to
+    one of them (same step and end), the run starts from that one's latest saved state
+    before a vehicle can reach a new zone (:func:`restart_sample`), which gives the run from
+    t = 0 exactly (:class:`trainsim3d.longitudinal.solver.Restart`)."""
     model, events = build_replay_model(run, extensions)
     t_rec = run.recorded["time_s"]
     t_end = float(t_rec[-1] if until_s is None else min(until_s, t_rec[-1]))
@@ -189,10 +256,28 @@ def replay(run: MeasuredRun, extensions=(), *, dt_s: float | None = None,
                          f"at the record's {interval:g} s sampling over {t_end - t_rec[0]:g} s "
                          f"needs {need / 1e9:.3g} GB of results; at most "
                          f"{MAX_OUTPUT_BYTES / 1e9:g} GB (fewer samples, or a shorter record)")
+    restart, restarted_at = None, 0.0
+    if restart_from:
+        changes = model_changes(run, extensions)
+        locos = model.locomotive_indices()
+        best = 0
+        for other in restart_from:
+            base = getattr(other, "restart_base", None)
+            if base is None or base.dt_s != dt or base.t_end_s != t_end:
+                continue
+            zones = _new_zones(base.changes, changes, locos)
+            j = restart_sample(base, zones) if zones else 0
+            if j > best:
+                best, restart = j, Restart(base.result, j)
+        if restart is not None:
+            restarted_at = float(restart.result.t_s[best] + t_rec[0])
     result = solve(model, events, duration_s=max(t_end - t_rec[0], interval),
                    start_position_m=run.start_position_m,
                    start_speed_mps=run.start_speed_mps, dt_s=dt,
-                   output_interval_s=interval)
+                   output_interval_s=interval,
+                   checkpoint_every=(max(1, int(round(CHECKPOINT_EVERY_S / interval)))
+                                     if keep_checkpoints else 0),
+                   restart=restart)
     t_sim = result.t_s + t_rec[0]
     times = t_rec[t_rec <= t_end + 1e-9]
     k = run.coupler_a - 1
@@ -215,7 +300,11 @@ def replay(run: MeasuredRun, extensions=(), *, dt_s: float | None = None,
         coupler_forces_kn=(np.column_stack([np.interp(times, t_sim, result.coupler_force_n[:, c])
                                             for c in range(result.coupler_force_n.shape[1])])
                            / 1000.0 if all_couplers and result.coupler_force_n.shape[1]
-                           else None))
+                           else None),
+        restart_base=(RestartBase(changes=model_changes(run, extensions), dt_s=dt,
+                                  t_end_s=t_end, locomotives=tuple(locos), result=result)
+                      if keep_checkpoints else None),
+        restarted_at_s=restarted_at)
 
 
 def rmse(a, b) -> float:
