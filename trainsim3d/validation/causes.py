@@ -68,6 +68,22 @@ ZONE_MARGIN_KM = 0.1
 ADHESION_POLISH_EVALUATIONS = 30  # Nelder-Mead simulations after the locator's starts
 
 
+def _starts_explain_nothing(ev: Evaluator, base, tracked: _Tracked) -> bool:
+    """Early stop of a hopeless zone fit: True when no start simulated so far lowers the
+    fitting-part objective of *base* itself.
+
+    The starts of a zone fit are read off the residual of the whole record (the global
+    locators, the whole-route signature, the departure onset), so a zone the record holds
+    shows in them (on the synthetic zone runs the best start already takes most of the
+    gain); when none of them does better than no zone at all, the Nelder-Mead polish (24 to
+    30 simulations) is skipped and the candidate reported at its best start: on the sample
+    (a control-log offset) both zone fits polished their way back to a zone that changes
+    nothing, held-out criterion exactly the parameter penalty. A cause is named only with a
+    held-out gain of at least ``diagnose.MIN_GAIN`` at the solver step, which such a
+    candidate does not approach."""
+    return tracked.best()[1] >= ev.objective(tuple(base), part="fit")
+
+
 @dataclass(frozen=True)
 class CandidateFit:
     """A cause with the parameters fitted on the fitting part, and its objectives."""
@@ -645,6 +661,8 @@ def fit_locomotive_fault(ev: Evaluator, base, spec: Cause) -> CandidateFit:
     # third start: the zones a linear model of the speed deficit proposes (global search)
     for _, vehicle, a, b in linear_fault_zones(ev, base):
         f_zone((a, b), vehicle=vehicle)
+    if _starts_explain_nothing(ev, base, tracked):
+        return _finish(ev, tracked, 3, "from_km", before)
     best, _ = tracked.best()
     rep = best["vehicle"]
     group = groups[rep - 1]
@@ -694,6 +712,8 @@ def fit_adhesion_limit(ev: Evaluator, base, spec: Cause) -> CandidateFit:
         first, last, _ = _signature_interval(ev, base, spec.extension(whole))
         a0, b0 = float(d[first]), float(d[last] - behind[locos[-1]])
         f_zone((math.log(whole["adhesion_coefficient"]), a0, max(b0, a0 + 0.2)))
+    if _starts_explain_nothing(ev, base, tracked):
+        return _finish(ev, tracked, 3, "adhesion_coefficient", before)
     best = tracked.best()[0]
     _nelder_mead(f_zone, (math.log(best["adhesion_coefficient"]), best["from_km"],
                           best["to_km"]), (0.1, 0.15, 0.15), maxfev=ADHESION_POLISH_EVALUATIONS)
