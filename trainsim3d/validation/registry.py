@@ -50,7 +50,11 @@ class Cause:
     apply: Callable  # apply(changes, parameters, run): edit a ModelChanges for the replay
     fitter: Callable | None = None  # fitter(ev, base, cause) -> CandidateFit
     statistic: str = "objective"  # "objective" (pointwise) or "jitter" (coupler-force level)
-    fit_cost: int = 9  # expensive fits first in the worker pool (lower = earlier)
+    # expensive fits first in the worker pool (lower = earlier), measured on the sample (CPU s
+    # under load): coupler damping 30 (ten solver-step simulations whatever the run), a
+    # locomotive fault 9-28, an adhesion zone 2-22 (both cheap when their starts explain
+    # nothing), the log offset 13, one-parameter causes about 10
+    fit_cost: int = 9
     in_control_log: bool = False  # the effect lives in the control log, not the train
     # observable(run) -> False when the cause cannot change this run's simulation at all
     # (then it is scored as the nominal model without a simulation: causes.unobservable_fit)
@@ -139,7 +143,7 @@ CAUSES: dict[str, Cause] = {c.name: c for c in (
     Cause("coupler_damping",
           (Parameter("damping_scale", "", 1e-8, 1e3, 0.1, 10.0, 9, log=True),),
           "the coupler damping is {damping_scale:.3g} times the declared value",
-          _apply_damping, fitter=fitters.fit_coupler_damping, statistic="jitter", fit_cost=2),
+          _apply_damping, fitter=fitters.fit_coupler_damping, statistic="jitter", fit_cost=0),
     Cause("running_resistance",
           (Parameter("resistance_scale", "", 0.05, 20.0, 0.3, 3.0, 7, log=True),),
           "the running resistance (c0 and cv) is {resistance_scale:.3g} times the declared "
@@ -160,7 +164,7 @@ CAUSES: dict[str, Cause] = {c.name: c for c in (
           (Parameter("adhesion_coefficient", "", 0.005, 2.0, log=True), _FROM_KM, _TO_KM),
           "locomotive traction is capped by adhesion mu = {adhesion_coefficient:.3f} between "
           "km {from_km:.2f} and {to_km:.2f}", _apply_adhesion,
-          fitter=fitters.fit_adhesion_limit, fit_cost=0),
+          fitter=fitters.fit_adhesion_limit, fit_cost=2),
 )}
 DIAGNOSABLE = tuple(name for name, c in CAUSES.items() if c.fitter is not None)
 
