@@ -193,8 +193,9 @@ class Diagnosis:
             "confounded_causes": list(self.confounded),
             "separating_evidence": list(self.separating_evidence),
             "simulations_by_kind": [
-                {"step": step, "simulated": what, "simulations": v[0], "restarted": v[1],
-                 "cpu_s": v[2], "record_s_simulated": v[3]}
+                {"step": step, "simulated": what, "simulations": int(v[0]),
+                 "restarted": int(v[1]), "cpu_s": float(v[2]),
+                 "record_s_simulated": float(v[3])}
                 for (step, what), v in sorted(self.simulation_log.items())],
         }
 

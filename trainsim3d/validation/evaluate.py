@@ -108,7 +108,7 @@ class Evaluator:
                                     [0, 0, 0.0, 0.0])
         t = sim.time_s
         entry[0] += 1
-        entry[1] += sim.restarted_at_s > t[0]
+        entry[1] += int(sim.restarted_at_s > float(t[0]))
         entry[2] += time.process_time() - cpu
         entry[3] += float(t[-1] - max(sim.restarted_at_s, t[0]))
         return sim
