@@ -59,9 +59,20 @@ def test_maxima_of_made_up_histories():
     assert out["max_coupler_compression_kN"] == pytest.approx(-300.0)
     assert out["traction_ratio"] == pytest.approx(0.1)
     assert out["final_speed_kmh"] == 59.5 and out["wheel_lifted"] is False
-    # GB/T 5599: Y/Q 0.9 > 0.8 fails; AAR's 50 ms window is not in these metrics: not judged
+    # GB/T 5599: Y/Q 0.9 > 0.8 fails; AAR's 50 ms window (5 samples at 10 ms, clipped at the
+    # record's ends) averages the single-sample peaks away: worst the right wheel of wheelset 2
+    # in the window around sample 1, clipped to samples 0-3: (40/120 + 3 x 20/120) / 4 = 5/24
+    # (the left wheel's best is (0.9 - 3 x 0.05) / 4 = 0.1875), below 1.0: passes
     assert out["pass.GB/T5599-2019"] is False
-    assert out["pass.AAR-M1001-XI"] is None
+    aar = next(v for v in verdicts if v["name"] == "AAR-M1001-XI")
+    assert aar["value"] == pytest.approx(5.0 / 24.0)
+    assert out["pass.AAR-M1001-XI"] is True
+    # sampled every 0.1 s the record does not resolve 50 ms: not judged (never a silent pass)
+    coarse = {k: v for k, v in h.items()}
+    coarse["time_s"] = np.arange(8) * 0.1
+    coarse_wheels = wheel_maxima(coarse, distance_m=h["distance_m"], outer_side="right")
+    coarse_verdicts = [v.as_dict() for v in evaluate(("AAR-M1001-XI",), coarse_wheels)]
+    assert maxima_3d(metrics, coarse, coarse_verdicts)["pass.AAR-M1001-XI"] is None
 
 
 def test_a_mixed_runs_final_speed_is_its_first_3d_vehicles():
