@@ -390,22 +390,8 @@ def add_wagon_brake_shoes(model: MbsModel, wagon, *, brake: ShoeBrake, signal: B
     """Brake shoes on every wheelset of a :class:`~trainsim3d.mbs.wagon.WagonHandle` (one
     block per wheel, beams between the wheelsets of each bogie), from its ``[mbs.brake_shoe]``
     data and the vehicle's ``[brake]`` data (*brake*)."""
-    data = wagon.data.brake_shoe
-    if data is None:
-        raise InputError(f"wagon v{wagon.vehicle} ({wagon.name}): no [mbs.brake_shoe] table in "
-                         "its vehicle file; 3-D brake shoes need it")
-    n_wheels = 2 * len(wagon.wheelsets)
-    if brake.blocks != n_wheels:
-        raise InputError(f"wagon v{wagon.vehicle} ({wagon.name}): [brake] blocks = "
-                         f"{brake.blocks}; the 3-D shoes put one block on each of its "
-                         f"{n_wheels} wheels")
-    out = []
-    for bogie in wagon.bogies:
-        for ws, inward in zip(bogie.wheelsets, (-1.0, 1.0)):
-            out.append(add_brake_shoes(model, ws, side_frames=bogie.side_frames,
-                                       inward_sign=inward, brake=brake, data=data,
-                                       signal=signal))
-    return tuple(out)
+    return _shoes_on_bogies(model, wagon, "wagon", brake=brake, signal=signal,
+                            guides=lambda bogie: bogie.side_frames)
 
 
 def add_locomotive_brake_shoes(model: MbsModel, locomotive, *, brake: ShoeBrake,
@@ -415,19 +401,28 @@ def add_locomotive_brake_shoes(model: MbsModel, locomotive, *, brake: ShoeBrake,
     beam at both ends (``side_frames`` = (frame, frame)); from the locomotive's
     ``[mbs.brake_shoe]`` data and its ``[brake]`` data (*brake*, the 1-D engine's block force
     and friction law)."""
-    data = locomotive.data.brake_shoe
+    return _shoes_on_bogies(model, locomotive, "locomotive", brake=brake, signal=signal,
+                            guides=lambda bogie: (bogie.frame, bogie.frame))
+
+
+def _shoes_on_bogies(model: MbsModel, vehicle, kind: str, *, brake: ShoeBrake,
+                     signal: BrakeSignal, guides) -> tuple[BrakeShoeHandle, ...]:
+    """One block per wheel on every wheelset of *vehicle*'s bogies, each beam guided at both
+    ends by ``guides(bogie)`` (a wagon's two side frames, a locomotive's bogie frame twice);
+    ``[mbs.brake_shoe]`` and ``[brake]`` are checked first."""
+    data = vehicle.data.brake_shoe
     if data is None:
-        raise InputError(f"locomotive v{locomotive.vehicle} ({locomotive.name}): no "
-                         "[mbs.brake_shoe] table in its vehicle file; 3-D brake shoes need it")
-    n_wheels = 2 * len(locomotive.wheelsets)
+        raise InputError(f"{kind} v{vehicle.vehicle} ({vehicle.name}): no [mbs.brake_shoe] "
+                         "table in its vehicle file; 3-D brake shoes need it")
+    n_wheels = 2 * len(vehicle.wheelsets)
     if brake.blocks != n_wheels:
-        raise InputError(f"locomotive v{locomotive.vehicle} ({locomotive.name}): [brake] "
-                         f"blocks = {brake.blocks}; the 3-D shoes put one block on each of its "
+        raise InputError(f"{kind} v{vehicle.vehicle} ({vehicle.name}): [brake] blocks = "
+                         f"{brake.blocks}; the 3-D shoes put one block on each of its "
                          f"{n_wheels} wheels")
     out = []
-    for bogie in locomotive.bogies:
+    for bogie in vehicle.bogies:
         for ws, inward in zip(bogie.wheelsets, (-1.0, 1.0)):
-            out.append(add_brake_shoes(model, ws, side_frames=(bogie.frame, bogie.frame),
+            out.append(add_brake_shoes(model, ws, side_frames=guides(bogie),
                                        inward_sign=inward, brake=brake, data=data,
                                        signal=signal))
     return tuple(out)

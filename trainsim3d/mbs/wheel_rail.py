@@ -916,15 +916,19 @@ class _ContactGroup:
         return (self.refs, self.slots, origins, frames, JOINT_ROTATION, self.sides, t.y_m,
                 t.yaw_rad, self.vals, self.irr, self.par, self.ktab, self.work, self.diag)
 
+    def _kernels(self):
+        """The compiled force and Jacobian functions of this group's element."""
+        return _group_forces, _group_jacobian
+
     def force(self, mbs, t, index, q, q_t):
         self.calls[0] += 1
-        _group_forces(np.asarray(q), np.asarray(q_t), *self._args(), self.f)
+        self._kernels()[0](np.asarray(q), np.asarray(q_t), *self._args(), self.f)
         return self.f
 
     def jacobian(self, mbs, t, index, q, q_t, f_q, f_v):
         self.calls[1] += 1
-        _group_jacobian(np.asarray(q), np.asarray(q_t), *self._args(), float(f_q), float(f_v),
-                        self.jac)
+        self._kernels()[1](np.asarray(q), np.asarray(q_t), *self._args(), float(f_q),
+                           float(f_v), self.jac)
         return self.jac
 
     def state(self, k: int, side: str) -> tuple[np.ndarray, np.ndarray]:
@@ -992,16 +996,8 @@ class _MassContactGroup(_ContactGroup):
         return (self.refs, self.wheel_ws, self.wheel_rail, self.wheel_sides, t.y_m, t.yaw_rad,
                 self.vals, self.irr, self.par, self.ktab, self.work, self.diag, JOINT_ROTATION)
 
-    def force(self, mbs, t, index, q, q_t):
-        self.calls[0] += 1
-        _mass_forces(np.asarray(q), np.asarray(q_t), *self._args(), self.f)
-        return self.f
-
-    def jacobian(self, mbs, t, index, q, q_t, f_q, f_v):
-        self.calls[1] += 1
-        _mass_jacobian(np.asarray(q), np.asarray(q_t), *self._args(), float(f_q), float(f_v),
-                       self.jac)
-        return self.jac
+    def _kernels(self):
+        return _mass_forces, _mass_jacobian
 
     def state(self, k: int, side: str) -> tuple[np.ndarray, np.ndarray]:
         q_sys, qt_sys = self.model.step_coordinates()
