@@ -889,8 +889,14 @@ class _ContactGroup:
         self.slots = np.array([seat.slot for seat in self.seats], dtype=np.int64)
         self.irr = np.zeros((n, 2, 6))
         self.diag = np.zeros((n, 2, N_DIAG))
-        self.f = np.zeros(6 * n)
-        self.jac = np.zeros((6 * n, 6 * n))
+        self._add_element(model, [ws.body._node for ws in self.wheelsets])
+
+    def _add_element(self, model: MbsModel, nodes: list[int]) -> None:
+        """The generic ODE2 element on *nodes* (6 coordinates each), its force and Jacobian
+        buffers, and the per-step copy of the rails' irregularity rows."""
+        size = 6 * len(nodes)
+        self.f = np.zeros(size)
+        self.jac = np.zeros((size, size))
         self._index = None
         self._state_of = None
         self._state_diag = np.zeros_like(self.diag)
@@ -900,9 +906,9 @@ class _ContactGroup:
         empty = exu.MatrixContainer()
         model._assembled = False  # a new object: outputs assemble again before reading
         self.element = int(model.mbs.AddObject(eii.ObjectGenericODE2(
-            nodeNumbers=[ws.body._node for ws in self.wheelsets], massMatrix=empty,
-            stiffnessMatrix=empty, dampingMatrix=empty, forceVector=[0.0] * (6 * n),
-            forceUserFunction=self.force, jacobianUserFunction=self.jacobian,
+            nodeNumbers=nodes, massMatrix=empty, stiffnessMatrix=empty, dampingMatrix=empty,
+            forceVector=[0.0] * size, forceUserFunction=self.force,
+            jacobianUserFunction=self.jacobian,
             visualization=eii.VObjectGenericODE2(show=False))))
 
     def gather(self) -> None:
@@ -969,22 +975,7 @@ class _MassContactGroup(_ContactGroup):
         self.irr = np.zeros((2 * n, 6))
         self.diag = np.zeros((2 * n, N_DIAG))
         self.work = np.zeros((2 * n, 11, 2))
-        size = 6 * len(bodies)
-        self.f = np.zeros(size)
-        self.jac = np.zeros((size, size))
-        self._index = None
-        self._state_of = None
-        self._state_diag = np.zeros_like(self.diag)
-        self._state_f = np.zeros_like(self.f)
-        self.gather()
-        model.add_pre_step(lambda _t_s: self.gather())  # after the rails' own update
-        empty = exu.MatrixContainer()
-        model._assembled = False  # a new object: outputs assemble again before reading
-        self.element = int(model.mbs.AddObject(eii.ObjectGenericODE2(
-            nodeNumbers=[b._node for b in bodies], massMatrix=empty, stiffnessMatrix=empty,
-            dampingMatrix=empty, forceVector=[0.0] * size, forceUserFunction=self.force,
-            jacobianUserFunction=self.jacobian, visualization=eii.VObjectGenericODE2(
-                show=False))))
+        self._add_element(model, [b._node for b in bodies])
 
     def gather(self) -> None:
         for k, seat in enumerate(self.seats):
