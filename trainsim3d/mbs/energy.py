@@ -79,7 +79,7 @@ def category(name: str) -> str:
 
 @dataclass
 class _Element:
-    kind: str       # "connector", "force", "torque", "generic"
+    kind: str       # "connector", "force", "torque", "generic", "generic_user"
     index: int
     label: str
     power_w: float = 0.0
@@ -159,6 +159,18 @@ class EnergyAccount:
                                         for n in obj["nodeNumbers"]])
                 self._elements.append(_Element("generic", i, labels.get(i, "body loads"),
                                                data={"index": index}))
+            elif kind == "GenericODE2" and callable(_python_function(
+                    obj.get("forceUserFunction", 0))):
+                # a user-function element (the wheel-rail contact groups): its generalized
+                # force on its nodes' coordinates (on Lie-group nodes the rotation velocities
+                # are the body-frame angular velocities, so f . q_t is the power it puts in)
+                index = np.concatenate([mbs.GetNodeODE2Index(n) + np.arange(6)
+                                        for n in obj["nodeNumbers"]])
+                self._elements.append(_Element("generic_user", i,
+                                               labels.get(i, category(name)),
+                                               data={"index": index,
+                                                     "function": _python_function(
+                                                         obj["forceUserFunction"])}))
             else:
                 self.unaccounted.append(f"{name}: {kind}")
         for i in range(sd.NumberOfLoads()):
@@ -212,6 +224,16 @@ class EnergyAccount:
                         q_t = np.asarray(mbs.systemData.GetODE2Coordinates_t())
                     k["v"] = q_t[k["index"]]
                 force = np.asarray(mbs.GetObjectParameter(i, "forceVector"), dtype=float)
+                e.power_w = -float(np.dot(force, k["v"]))
+            elif e.kind == "generic_user":
+                sd = mbs.systemData
+                if q_t is None:
+                    q_t = np.asarray(sd.GetODE2Coordinates_t())
+                if kinematics:
+                    k["v"] = q_t[k["index"]]
+                    k["q"] = np.asarray(sd.GetODE2Coordinates())[k["index"]]
+                force = np.asarray(k["function"](mbs, sd.GetTime(), i, k["q"], k["v"]),
+                                   dtype=float)
                 e.power_w = -float(np.dot(force, k["v"]))
             else:
                 if kinematics:
@@ -337,6 +359,14 @@ def _has_function(value) -> bool:
     return not (value is None or value == 0 or value == "0")
 
 
+def _python_function(value):
+    """The Python callable of a user-function parameter (Exudyn returns ``{"function": f,
+    "type": "Python"}``), or None."""
+    if isinstance(value, dict):
+        value = value.get("function")
+    return value if callable(value) else None
+
+
 def consist_energy_account(consist, *, start_s: float | None = None) -> EnergyAccount:
     """The account of a built :class:`~trainsim3d.mbs.consist.Consist3d`, from the run's
     ``t = 0`` (the end of the settle) unless *start_s* (model time) is given; its wheel-rail
@@ -344,7 +374,9 @@ def consist_energy_account(consist, *, start_s: float | None = None) -> EnergyAc
     labels = {}
     for contact in consist.contacts:
         for wheel in (contact.left, contact.right):
-            labels[wheel._connector] = "contacts"
+            # a connector per wheel(set), or the generic element of the wheel's contact group
+            element = wheel._connector if wheel._connector >= 0 else wheel._group.element
+            labels[element] = "contacts"
     start = consist.settle_s if start_s is None else float(start_s)
     return EnergyAccount(consist.model, start_s=start, labels=labels)
 
