@@ -39,11 +39,8 @@ def run_once(duration_s: float, with_account: bool) -> float:
     settings = track3d_from_table({"settle_s": 0.5, "output_interval_s": 0.05,
                                    "speed_control": False}, where="bench [track3d]")
     b = spec.brake
-    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
-    signal = BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / b.fill_time_s,
-                         release_rate_per_s=1.0 / b.release_time_s,
-                         filling_curve=b.filling_curve)
+    shoe = ShoeBrake.from_brake_spec(b)
+    signal = BrakeSignal.from_brake_spec(b, [(0.0, 1.0)])
     consist = build_consist([ConsistVehicle(name="c80", wagon=load_mbs_wagon("c80"),
                                             length_m=spec.length_m)],
                             load_route("level_tangent_10km"), settings=settings,

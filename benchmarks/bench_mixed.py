@@ -114,9 +114,7 @@ def main() -> int:
     brakes = []
     for place, shoe in zip(places, _shoe_brakes(sc, places)):
         b = sc.model.vehicles[place - 1].brake
-        brakes.append((shoe, BrakeSignal([(0.0, 0.6)], apply_rate_per_s=1.0 / b.fill_time_s,
-                                         release_rate_per_s=1.0 / b.release_time_s,
-                                         filling_curve=b.filling_curve)))
+        brakes.append((shoe, BrakeSignal.from_brake_spec(b, [(0.0, 0.6)])))
     t0 = time.perf_counter()
     consist = build_consist(consist_vehicles(sc, places), sc.route, settings=settings,
                             start_s_m=float(run.one_d.position_m[0, first]),

@@ -215,16 +215,10 @@ def brake_setups(scenario) -> list:
         if b.law != "blocks":
             raise InputError(f"{scenario.path} [[consist]]: vehicle {k} ({spec.name}) has brake "
                              f"law '{b.law}'; 3-D brake shoes need law = \"blocks\"")
-        shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                         friction_law=b.block_friction,
-                         friction_constant=b.block_friction_constant)
-        fill = b.emergency_fill_time_s if emergency else b.fill_time_s
         commands = [(e.time_s, 1.0 if e.emergency else float(e.brake)) for e in events]
-        signal = BrakeSignal(commands, delay_s=float(delay), apply_rate_per_s=1.0 / fill,
-                             release_rate_per_s=1.0 / b.release_time_s,
-                             filling_curve=b.filling_curve,
-                             level=b.emergency_level if emergency else 1.0)
-        out.append((shoe, signal))
+        signal = BrakeSignal.from_brake_spec(b, commands, emergency=emergency,
+                                             delay_s=float(delay))
+        out.append((ShoeBrake.from_brake_spec(b), signal))
     return out
 
 

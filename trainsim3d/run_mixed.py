@@ -99,9 +99,7 @@ def _shoe_brakes(scenario, places) -> list:
             raise InputError(f"{scenario.path} [[consist]]: vehicle {place} ({spec.name}) has "
                              f"[brake] law = '{b.law}'; a 3-D window vehicle needs law = "
                              "'blocks' (the brake shoes use the block data)")
-        out.append(ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                             friction_law=b.block_friction,
-                             friction_constant=b.block_friction_constant))
+        out.append(ShoeBrake.from_brake_spec(b))
     return out
 
 

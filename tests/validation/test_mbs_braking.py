@@ -35,9 +35,8 @@ DURATION_S = 3.0
 
 
 def _signal(brake) -> BrakeSignal:
-    return BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / brake.fill_time_s,
-                       release_rate_per_s=1.0 / brake.release_time_s,
-                       filling_curve=brake.filling_curve)
+    """A full service application at t = 0 with the vehicle's brake data."""
+    return BrakeSignal.from_brake_spec(brake, [(0.0, 1.0)])
 
 
 @pytest.mark.slow
@@ -48,8 +47,7 @@ def test_braking_speed_drop_and_work_balance_against_1d():
     settings = track3d_from_table({"settle_s": 1.0, "output_interval_s": 0.05,
                                    "speed_control": False}, where="test [track3d]")
     b = spec.brake
-    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
+    shoe = ShoeBrake.from_brake_spec(b)
     consist = build_consist([ConsistVehicle(name="c80", wagon=wagon, length_m=spec.length_m)],
                             route, settings=settings, start_s_m=2000.0, speed_mps=60.0 / 3.6,
                             brakes=[(shoe, _signal(b))])
@@ -129,11 +127,8 @@ def test_braking_to_standstill_stopping_distance_against_1d():
     settings = track3d_from_table({"settle_s": 1.0, "output_interval_s": 0.05,
                                    "speed_control": False}, where="test [track3d]")
     b = spec.brake
-    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
-    signal = BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / b.emergency_fill_time_s,
-                         release_rate_per_s=1.0 / b.release_time_s,
-                         filling_curve=b.filling_curve, level=b.emergency_level)
+    shoe = ShoeBrake.from_brake_spec(b)
+    signal = BrakeSignal.from_brake_spec(b, [(0.0, 1.0)], emergency=True)
     consist = build_consist([ConsistVehicle(name="c80", wagon=wagon, length_m=spec.length_m)],
                             load_route("level_tangent_10km"), settings=settings,
                             start_s_m=2000.0, speed_mps=20.0 / 3.6, brakes=[(shoe, signal)])
@@ -182,8 +177,7 @@ def test_locomotive_braking_against_1d(name):
     settings = track3d_from_table({"settle_s": 0.5, "output_interval_s": 0.05,
                                    "speed_control": False}, where="test [track3d]")
     b = spec.brake
-    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
+    shoe = ShoeBrake.from_brake_spec(b)
     consist = build_consist([ConsistVehicle(name=name, wagon=loco, length_m=spec.length_m)],
                             load_route("level_tangent_10km"), settings=settings,
                             start_s_m=2000.0, speed_mps=60.0 / 3.6, brakes=[(shoe, _signal(b))])
@@ -240,11 +234,8 @@ def test_coupled_wagons_braking_work_balance():
     settings = track3d_from_table({"settle_s": 1.0, "output_interval_s": 0.05,
                                    "speed_control": False}, where="test [track3d]")
     b = spec.brake
-    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                     friction_law=b.block_friction, friction_constant=b.block_friction_constant)
-    signal = BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / b.emergency_fill_time_s,
-                         release_rate_per_s=1.0 / b.release_time_s,
-                         filling_curve=b.filling_curve, level=b.emergency_level)
+    shoe = ShoeBrake.from_brake_spec(b)
+    signal = BrakeSignal.from_brake_spec(b, [(0.0, 1.0)], emergency=True)
     consist = build_consist(
         [ConsistVehicle(name="c80", wagon=wagon, length_m=spec.length_m)] * 3,
         load_route("level_tangent_10km"), settings=settings, start_s_m=2000.0,

@@ -76,6 +76,13 @@ class ShoeBrake:
     friction_law: str = "constant"
     friction_constant: float = 0.3
 
+    @classmethod
+    def from_brake_spec(cls, brake) -> "ShoeBrake":
+        """The block data of a vehicle's :class:`~trainsim3d.params.specs.BrakeSpec`."""
+        return cls(block_force_max_n=brake.block_force_max_n, blocks=brake.blocks,
+                   friction_law=brake.block_friction,
+                   friction_constant=brake.block_friction_constant)
+
     def __post_init__(self) -> None:
         if not (self.block_force_max_n >= 0.0 and math.isfinite(self.block_force_max_n)):
             raise InputError(f"brake shoes: block_force_max_n = {self.block_force_max_n!r}; "
@@ -120,6 +127,18 @@ class BrakeSignal:
         self.filling_curve = filling_curve
         self.fraction = 0.0
         self._last_t = -math.inf
+
+    @classmethod
+    def from_brake_spec(cls, brake, events: Sequence[tuple[float, float]], *,
+                        emergency: bool = False, delay_s: float = 0.0) -> "BrakeSignal":
+        """The signal of a vehicle's :class:`~trainsim3d.params.specs.BrakeSpec` for
+        *events*: its service (or emergency) fill time, release time, filling curve and, in
+        emergency, its cylinder level, as the 1-D engine uses them."""
+        fill = brake.emergency_fill_time_s if emergency else brake.fill_time_s
+        return cls(events, delay_s=delay_s, apply_rate_per_s=1.0 / fill,
+                   release_rate_per_s=1.0 / brake.release_time_s,
+                   filling_curve=brake.filling_curve,
+                   level=brake.emergency_level if emergency else 1.0)
 
     def delayed(self, extra_s: float) -> "BrakeSignal":
         """A fresh signal whose commands arrive *extra_s* later (a settle before t = 0)."""

@@ -103,10 +103,8 @@ def test_locomotive_couples_to_a_wagon_at_its_rear_unit():
     assert coupler.front.body == loco.units[-1].body
     # the locomotive takes brake shoes from its [brake] data: one block per wheel (16)
     b = spec.brake
-    signal = BrakeSignal([(0.0, 1.0)], apply_rate_per_s=1.0 / b.fill_time_s,
-                         release_rate_per_s=1.0 / b.release_time_s)
-    shoe = ShoeBrake(block_force_max_n=b.block_force_max_n, blocks=b.blocks,
-                     friction_law=b.block_friction)
+    signal = BrakeSignal.from_brake_spec(b, [(0.0, 1.0)])
+    shoe = ShoeBrake.from_brake_spec(b)
     braked = build_consist(vehicles, route, settings=settings, start_s_m=2000.0,
                            speed_mps=10.0, brakes=[(shoe, signal), None])
     assert len(braked.brake_shoes) == 8
