@@ -54,6 +54,10 @@ PAPER_PCT = {"train vs single car": {"max_outer_Y_kN": 7.1, "max_outer_YQ": 7.8}
 """The paper's differences (section 5, conclusion 1): lateral force and derailment coefficient."""
 
 
+PARTS = ("train", "braking", "sweep")
+"""The study's comparisons: train against single car, braking against idling, the sweep."""
+
+
 def span_overrides(*, start_s: float, span_s: float, settle_s: float) -> dict:
     return {"window.start_s": start_s, "window.end_s": start_s + span_s,
             "track3d.settle_s": settle_s, "scenario.output_interval_s": 0.005}
@@ -79,7 +83,8 @@ def focus_start_state(scenario: Path, overrides: dict, *, place: int, at_s: floa
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--parts", default="train,braking,sweep")
+    ap.add_argument("--parts", default=",".join(PARTS),
+                    help=f"comma-separated, of: {', '.join(PARTS)}")
     ap.add_argument("--span-s", type=float, default=1.5, help="coupled 3-D span (s)")
     ap.add_argument("--settle-s", type=float, default=1.0, help="3-D settle before it (s)")
     ap.add_argument("--start-s", type=float, default=5.0, help="window start in the run (s)")
@@ -88,7 +93,11 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--out", default="results/curving_braking")
     args = ap.parse_args(argv)
-    parts = set(args.parts.split(","))
+    parts = {p.strip() for p in args.parts.split(",") if p.strip()}
+    unknown = sorted(parts - set(PARTS))
+    if unknown or not parts:
+        ap.error(f"--parts {args.parts!r}: expected a comma-separated choice of "
+                 f"{', '.join(PARTS)}")
     extra = parse_assignments(args.set)
     span = span_overrides(start_s=args.start_s, span_s=args.span_s, settle_s=args.settle_s)
     runs: dict[str, dict] = {}

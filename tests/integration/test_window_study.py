@@ -74,3 +74,16 @@ def test_a_window_of_ten_is_refused_naming_the_limit():
     with pytest.raises(InputError, match=r"\[window\]: 10 vehicles in 3-D; a mixed run's "
                                          r"window takes at most 9"):
         run_mixed_scenario(sc, plots=False)
+
+
+def test_curving_study_refuses_an_unknown_part(tmp_path, capsys):
+    spec = importlib.util.spec_from_file_location("curving_braking", ROOT / "studies" /
+                                                  "curving_braking.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    with pytest.raises(SystemExit) as stop:
+        module.main(["--parts", "train,sweeps", "--out", str(tmp_path / "out")])
+    assert stop.value.code == 2
+    assert "--parts 'train,sweeps': expected a comma-separated choice of train, braking, " \
+           "sweep" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()  # nothing written, no run started
